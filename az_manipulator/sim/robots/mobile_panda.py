@@ -1,0 +1,80 @@
+"""ManiSkill3 agents for the challenge's mobile panda, single (13 DOF) and dual arm (22 DOF)."""
+from __future__ import annotations
+
+import numpy as np
+import sapien
+from scipy.spatial.transform import Rotation
+
+from mani_skill.agents.base_agent import BaseAgent
+from mani_skill.agents.registration import register_agent
+from mani_skill.sensors.camera import CameraConfig
+
+from .. import contract as C
+from .controller import ChallengeControllerConfig
+from .urdf import robot_urdf
+
+from ...obs_format import BASE_JOINTS, ARM_JOINTS, SINGLE_ARM_JOINTS, DUAL_ARM_JOINTS  # noqa: F401
+CAMERA_MOUNT_LINK = "mobile_base"  # after the yaw joint, below the height actuator
+
+
+def camera_local_pose(mount_height: float, yaw: float) -> sapien.Pose:
+    # SAPIEN camera frame: x forward, y left, z up; pitch down = positive rotation about y.
+    q = Rotation.from_euler("zy", [yaw, C.CAMERA_PITCH_DOWN]).as_quat()  # xyzw, intrinsic z then y
+    return sapien.Pose([0.0, 0.0, mount_height], [q[3], q[0], q[1], q[2]])
+
+
+def finger_material_config(sides) -> dict:
+    links = {}
+    for side in sides:
+        for f in ("leftfinger", "rightfinger"):
+            links[f"{side}_panda_{f}"] = dict(material="finger", patch_radius=0.1, min_patch_radius=0.1)
+    return dict(_materials=dict(finger=dict(static_friction=C.FINGER_FRICTION, dynamic_friction=C.FINGER_FRICTION,
+                                            restitution=0.0)), link=links)
+
+
+class _MobilePanda(BaseAgent):
+    arms = "single"
+    joint_names: list[str] = SINGLE_ARM_JOINTS
+    fix_root_link = True
+    disable_self_collisions = False
+    camera_mount_height = 1.5
+    camera_size = (C.CAMERA_WIDTH, C.CAMERA_HEIGHT)
+
+    def __init__(self, *args, **kwargs):
+        self.urdf_path = str(robot_urdf(self.arms))
+        self.urdf_config = finger_material_config(["right"] if self.arms == "single" else ["right", "left"])
+        super().__init__(*args, **kwargs)
+
+    @property
+    def _controller_configs(self):
+        return dict(challenge=ChallengeControllerConfig(joint_names=list(self.joint_names)))
+
+    @property
+    def _sensor_configs(self):
+        w, h = self.camera_size
+        return [CameraConfig(uid=f"base_camera_{i}", pose=camera_local_pose(self.camera_mount_height, yaw),
+                             width=w, height=h, fov=C.CAMERA_FOVY, near=C.CAMERA_NEAR, far=C.CAMERA_FAR,
+                             entity_uid=CAMERA_MOUNT_LINK, shader_pack="default")
+                for i, yaw in enumerate(C.CAMERA_YAWS)]
+
+    def start_qpos(self, base_xy, base_yaw: float, height: float) -> np.ndarray:
+        """Joint vector in ``joint_names`` order for the contract's start pose."""
+        arm = list(C.ARM_START_QPOS) + [C.FINGER_START_QPOS] * 2
+        q = [base_xy[0], base_xy[1], base_yaw, height] + arm
+        if self.arms == "dual":
+            q += arm
+        return np.asarray(q, dtype=np.float64)
+
+
+@register_agent()
+class MobilePandaSingleArm(_MobilePanda):
+    uid = "ms1_mobile_panda_single_arm"
+    arms = "single"
+    joint_names = SINGLE_ARM_JOINTS
+
+
+@register_agent()
+class MobilePandaDualArm(_MobilePanda):
+    uid = "ms1_mobile_panda_dual_arm"
+    arms = "dual"
+    joint_names = DUAL_ARM_JOINTS
