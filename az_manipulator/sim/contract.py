@@ -14,7 +14,8 @@ BASE_LIN_VEL = 0.5  # m/s, robot frame
 BASE_YAW_RATE = 3.14  # rad/s
 HEIGHT_VEL = 0.5  # m/s
 ARM_JOINT_VEL = 3.14  # rad/s
-FINGER_POS_RANGE = 0.04  # m: position target = action * this; the sign opens (+) or closes (-)
+FINGER_POS_RANGE = (0.0, 0.04)  # m: action [-1, 1] maps linearly onto the finger joint range;
+# 0 keeps the start opening (0.02), so in practice the sign opens (+) or closes (-)
 BASE_DAMPING = 1000.0
 ARM_DAMPING = 100.0
 LOWPASS_CUTOFF_HZ = 40.0

@@ -24,6 +24,12 @@ def lowpass_alpha(cutoff_hz: float, sample_hz: float) -> float:
     return dt / (rc + dt)
 
 
+def joint_offsets(joint_names: list[str]) -> np.ndarray:
+    """Physical target of action 0: the middle of each range (non-zero only for fingers)."""
+    mid = (C.FINGER_POS_RANGE[0] + C.FINGER_POS_RANGE[1]) / 2
+    return np.array([mid if "finger" in n else 0.0 for n in joint_names])
+
+
 def joint_scales(joint_names: list[str]) -> np.ndarray:
     """Per-joint factor from the normalized action in [-1, 1] to the physical target."""
     scale = []
@@ -35,7 +41,7 @@ def joint_scales(joint_names: list[str]) -> np.ndarray:
         elif n == "linear_actuator_height":
             scale.append(C.HEIGHT_VEL)
         elif "finger" in n:
-            scale.append(C.FINGER_POS_RANGE)
+            scale.append((C.FINGER_POS_RANGE[1] - C.FINGER_POS_RANGE[0]) / 2)
         else:
             scale.append(C.ARM_JOINT_VEL)
     return np.asarray(scale, dtype=np.float64)
@@ -55,10 +61,11 @@ class ChallengeController(BaseController):
         names = list(self.config.joint_names)
         self._names = names
         self._scale = joint_scales(names)
+        self._offset = joint_offsets(names)
         self._is_finger = np.array(["finger" in n for n in names])
         self._art = self.articulation._objs[0]  # CPU sim: one physx articulation
         self._pjoints = [j._objs[0] for j in self.joints]
-        active = [j.name for j in self._art.get_active_joints()]
+        active = [j.name for j in self.articulation.get_active_joints()]  # unprefixed names, physx order
         self._qidx = np.array([active.index(n) for n in names])
         self._ix, self._iy, self._iyaw = (names.index(n) for n in
                                           ("root_x_axis_joint", "root_y_axis_joint", "root_z_rotation_joint"))
@@ -87,7 +94,7 @@ class ChallengeController(BaseController):
     def set_action(self, action):
         a = np.asarray(action.cpu().numpy() if hasattr(action, "cpu") else action, dtype=np.float64).reshape(-1)
         a = np.clip(a, -1.0, 1.0)
-        self._target = a * self._scale
+        self._target = self._offset + a * self._scale
         self._substep = 0
 
     def _apply(self, values: np.ndarray):
@@ -108,7 +115,9 @@ class ChallengeController(BaseController):
             self._filtered = self._alpha * self._target + (1 - self._alpha) * self._filtered
             self._apply(self._filtered)
         self._substep += 1
-        self._art.set_qf(self._art.compute_passive_force(gravity=True, coriolis_and_centrifugal=True))
+        # ManiSkill disables gravity on the robot links (its gravity compensation); add Coriolis and
+        # centrifugal compensation on top, as the original controller did.
+        self._art.set_qf(self._art.compute_passive_force(gravity=False, coriolis_and_centrifugal=True))
 
 
 @dataclass

@@ -19,7 +19,7 @@ CAMERA_MOUNT_LINK = "mobile_base"  # after the yaw joint, below the height actua
 
 def camera_local_pose(mount_height: float, yaw: float) -> sapien.Pose:
     # SAPIEN camera frame: x forward, y left, z up; pitch down = positive rotation about y.
-    q = Rotation.from_euler("zy", [yaw, C.CAMERA_PITCH_DOWN]).as_quat()  # xyzw, intrinsic z then y
+    q = Rotation.from_euler("ZY", [yaw, C.CAMERA_PITCH_DOWN]).as_quat()  # xyzw; intrinsic: yaw about z, then pitch about the new y
     return sapien.Pose([0.0, 0.0, mount_height], [q[3], q[0], q[1], q[2]])
 
 
@@ -36,7 +36,9 @@ class _MobilePanda(BaseAgent):
     arms = "single"
     joint_names: list[str] = SINGLE_ARM_JOINTS
     fix_root_link = True
-    disable_self_collisions = False
+    # The URDF's body and arm meshes overlap at rest; with self-collision on, the first step
+    # throws the arm and height actuator around. The original robot ignored self-collisions too.
+    disable_self_collisions = True
     camera_mount_height = 1.5
     camera_size = (C.CAMERA_WIDTH, C.CAMERA_HEIGHT)
 

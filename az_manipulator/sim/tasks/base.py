@@ -1,0 +1,257 @@
+"""Shared machinery of the four challenge tasks on ManiSkill3.
+
+A *level* (the integer passed as ``env.reset(seed=level)``) decides the object, the target, the
+robot start pose and the joints' friction/damping through :meth:`ChallengeEnv._plan_level`,
+which draws from its own ``numpy`` generator seeded by the level, so the same level always
+gives the same episode whatever happened before. Success flags must hold for
+``SUCCESS_HOLD_STEPS`` consecutive steps; then ``success`` is true and the episode terminates.
+"""
+from __future__ import annotations
+
+import numpy as np
+import sapien
+import torch
+from gymnasium import spaces
+from scipy.spatial.transform import Rotation
+
+from mani_skill.envs.sapien_env import BaseEnv
+from mani_skill.sensors.camera import CameraConfig
+from mani_skill.utils.building.ground import build_ground
+from mani_skill.utils.structs.types import SceneConfig, SimConfig
+
+from ... import obs_format
+from .. import contract as C
+from ..observation import SegmentationIds, capture_pointcloud, link_entity_ids
+from ..robots.mobile_panda import CAMERA_MOUNT_LINK, camera_local_pose
+
+OBS_MODES = ("pointcloud", "agent")
+ROBOT_GROUND_BIT = 30  # collision group 2 bit shared by robot links and the ground
+FINGERTIP_OFFSET = np.array([0.0, 0.0, 0.045])  # finger link frame -> middle of the finger pad
+
+
+class ChallengeEnv(BaseEnv):
+    """Base of the rebuilt challenge tasks. Subclasses implement the ``_task_*`` hooks."""
+
+    TASK: str = ""
+    SUPPORTED_OBS_MODES = ("pointcloud", "none")
+    SUPPORTED_REWARD_MODES = ("sparse", "none")
+    SOLVER_POSITION_ITERATIONS = 15
+
+    def __init__(self, *args, obs_mode: str = "pointcloud", camera_size: tuple[int, int] | None = None,
+                 render: bool | None = None, **kwargs):
+        if obs_mode not in OBS_MODES:
+            raise ValueError(f"obs_mode must be one of {OBS_MODES}, got {obs_mode!r}")
+        self.challenge_obs_mode = obs_mode
+        self.camera_size = tuple(camera_size) if camera_size else (C.CAMERA_WIDTH, C.CAMERA_HEIGHT)
+        self.arms = obs_format.TASK_ARMS[self.TASK]
+        self.level: int | None = None
+        self._plan: dict | None = None
+        self._loaded_key = None
+        self._hold = 0
+        self._flags: dict[str, bool] = {}
+        need_render = obs_mode == "pointcloud" if render is None else render
+        kwargs.setdefault("render_backend", "gpu" if need_render else "none")
+        kwargs.setdefault("sim_backend", "physx_cpu")
+        robot = "ms1_mobile_panda_single_arm" if self.arms == "single" else "ms1_mobile_panda_dual_arm"
+        super().__init__(*args, robot_uids=robot, obs_mode="pointcloud" if obs_mode == "pointcloud" else "none",
+                         control_mode="challenge", **kwargs)
+
+    # ------------------------------------------------------------------ configuration
+    @property
+    def _default_sim_config(self):
+        return SimConfig(sim_freq=C.SIM_FREQ, control_freq=C.POLICY_FREQ,
+                         scene_config=SceneConfig(solver_position_iterations=self.SOLVER_POSITION_ITERATIONS))
+
+    @property
+    def _default_sensor_configs(self):
+        if self.challenge_obs_mode != "pointcloud":
+            return []
+        mount = self.agent.robot.links_map[CAMERA_MOUNT_LINK]
+        w, h = self.camera_size
+        height = C.CAMERA_MOUNT_HEIGHT[self.TASK]
+        return [CameraConfig(uid=f"base_camera_{i}", pose=camera_local_pose(height, yaw), width=w, height=h,
+                             fov=C.CAMERA_FOVY, near=C.CAMERA_NEAR, far=C.CAMERA_FAR, mount=mount,
+                             shader_pack="default")
+                for i, yaw in enumerate(C.CAMERA_YAWS)]
+
+    @property
+    def _default_human_render_camera_configs(self):
+        # Third-person view for videos: behind and above the start area, looking at the origin.
+        eye, target = np.array([-2.6, 2.6, 2.2]), np.array([0.0, 0.3, 0.4])
+        fwd = (target - eye) / np.linalg.norm(target - eye)
+        yaw = np.arctan2(fwd[1], fwd[0])
+        pitch = -np.arcsin(fwd[2])
+        q = Rotation.from_euler("ZY", [yaw, pitch]).as_quat()
+        return CameraConfig(uid="render_camera", pose=sapien.Pose(eye, [q[3], q[0], q[1], q[2]]),
+                            width=512, height=384, fov=1.0, near=0.05, far=20, shader_pack="default")
+
+    # ------------------------------------------------------------------ levels
+    def _plan_level(self, level: int) -> dict:
+        """Everything the level decides. Must call ``self._task_plan(rng)`` and be pure in ``level``."""
+        rng = np.random.default_rng(level)
+        return self._task_plan(rng, level)
+
+    def reset(self, seed=None, options=None):
+        options = dict(options or {})
+        if seed is None:
+            seed = int(np.random.default_rng().integers(2**31))
+        if isinstance(seed, (list, tuple)):
+            seed = seed[0]
+        level = int(seed)
+        plan = self._plan_level(level)
+        if plan["load_key"] != self._loaded_key:
+            options["reconfigure"] = True
+        self.level, self._plan = level, plan
+        return super().reset(seed=level, options=options)
+
+    # ------------------------------------------------------------------ scene
+    def _load_agent(self, options: dict):
+        super()._load_agent(options, sapien.Pose(p=[0, 0, 0]))
+
+    def _load_scene(self, options: dict):
+        self.ground = build_ground(self.scene)
+        # The robot's base is a dummy holonomic base and its body column reaches below the floor
+        # at low heights: robot and ground must not collide (as in the original).
+        self.ground.set_collision_group_bit(group=2, bit_idx=ROBOT_GROUND_BIT, bit=1)
+        for link in self.agent.robot.get_links():
+            link.set_collision_group_bit(group=2, bit_idx=ROBOT_GROUND_BIT, bit=1)
+        self._task_load(self._plan)
+        self._loaded_key = self._plan["load_key"]
+        self.robot_ids = SegmentationIds(entity_ids=link_entity_ids(self.agent.robot.get_links()))
+
+    def _initialize_episode(self, env_idx, options):
+        plan = self._plan
+        qpos = self.agent.start_qpos(plan["robot_xy"], plan["robot_yaw"], C.START_HEIGHT[self.TASK])
+        self._set_robot_qpos(qpos)
+        self._task_initialize(plan)
+        self._hold = 0
+        self._flags = {}
+        self._prev_poses = self._task_tracked_poses()
+        self.agent.controller.reset()
+
+    def _set_robot_qpos(self, qpos_action_order: np.ndarray):
+        art = self.agent.robot._objs[0]
+        names = self._robot_joint_names()
+        q = np.zeros(len(names))
+        for name, v in zip(self.agent.joint_names, qpos_action_order):
+            q[names.index(name)] = v
+        art.set_qpos(q)
+        art.set_qvel(np.zeros_like(q))
+        art.set_qf(np.zeros_like(q))
+
+    # ------------------------------------------------------------------ success
+    def _after_control_step(self):
+        poses = self._task_tracked_poses()
+        flags = self._task_flags(self._prev_poses, poses)
+        self._prev_poses = poses
+        self._flags = flags
+        ok = all(v for k, v in flags.items() if k in self._task_success_flags())
+        self._hold = self._hold + 1 if ok else 0
+
+    def evaluate(self) -> dict:
+        if not self._flags:  # at reset: flags of the initial state, nothing held yet
+            poses = self._task_tracked_poses()
+            self._flags = self._task_flags(poses, poses)
+        out = {k: torch.tensor([bool(v)]) for k, v in self._flags.items() if isinstance(v, (bool, np.bool_))}
+        out.update({k: torch.tensor([float(v)]) for k, v in self._flags.items() if not isinstance(v, (bool, np.bool_))})
+        out["success"] = torch.tensor([self._hold >= C.SUCCESS_HOLD_STEPS])
+        out["hold_steps"] = torch.tensor([self._hold])
+        return out
+
+    def compute_sparse_reward(self, obs, action, info):
+        return info["success"].float()
+
+    # ------------------------------------------------------------------ observation
+    def get_obs(self, info=None, unflattened=False):
+        obs = {"agent": self.agent_vector()}
+        if self.challenge_obs_mode == "pointcloud":
+            self.scene.update_render(update_sensors=True, update_human_render_cameras=False)
+            cams = [s.camera._render_cameras[0] for s in self._sensors.values()]
+            obs["pointcloud"] = capture_pointcloud(cams, self._task_masks())
+        return obs
+
+    def _flatten_raw_obs(self, obs):
+        return obs
+
+    @property
+    def single_observation_space(self):
+        n_agent = obs_format.agent_layout(self.arms)["_size"].stop
+        d = {"agent": spaces.Box(-np.inf, np.inf, (n_agent,), np.float32)}
+        if self.challenge_obs_mode == "pointcloud":
+            w, h = self.camera_size
+            n = len(C.CAMERA_YAWS) * w * h
+            k = len(obs_format.TASK_SEG[self.TASK])
+            d["pointcloud"] = spaces.Dict({"xyz": spaces.Box(-np.inf, np.inf, (n, 3), np.float32),
+                                           "rgb": spaces.Box(0.0, 1.0, (n, 3), np.float32),
+                                           "seg": spaces.MultiBinary((n, k))})
+        return spaces.Dict(d)
+
+    @property
+    def observation_space(self):
+        return self.single_observation_space
+
+    def agent_vector(self) -> np.ndarray:
+        art = self.agent.robot._objs[0]
+        names = self._robot_joint_names()
+        qpos, qvel = art.get_qpos(), art.get_qvel()
+        links = {name: lk._objs[0] for name, lk in self.agent.robot.links_map.items()}
+        parts = []
+        sides = ["right"] if self.arms == "single" else ["right", "left"]
+        for s in sides:
+            pos, vel = [], []
+            for f in ("leftfinger", "rightfinger"):
+                lk = links[f"{s}_panda_{f}"]
+                pose = lk.entity_pose
+                r = pose.to_transformation_matrix()[:3, :3] @ FINGERTIP_OFFSET
+                pos.append(pose.p + r)
+                vel.append(lk.linear_velocity + np.cross(lk.angular_velocity, r))
+            parts += [np.concatenate(pos), np.concatenate(vel)]
+        ix = [names.index(n) for n in obs_format.BASE_JOINTS[:3]]
+        parts += [qpos[ix[:2]], qpos[ix[2:3]], qvel[ix[:2]], qvel[ix[2:3]]]
+        others = [names.index(n) for n in obs_format.other_joint_names(self.arms)]
+        parts += [qpos[others], qvel[others]]
+        return np.concatenate(parts).astype(np.float32)
+
+    def _robot_joint_names(self) -> list[str]:
+        return [j.name for j in self.agent.robot.get_active_joints()]
+
+    # ------------------------------------------------------------------ privileged access
+    def robot_qpos(self) -> np.ndarray:
+        """Robot joints in action order (privileged: for tests and oracles only)."""
+        art = self.agent.robot._objs[0]
+        names = self._robot_joint_names()
+        return art.get_qpos()[[names.index(n) for n in self.agent.joint_names]].astype(np.float64)
+
+    # ------------------------------------------------------------------ task hooks
+    def _task_plan(self, rng: np.random.Generator, level: int) -> dict:
+        raise NotImplementedError
+
+    def _task_load(self, plan: dict) -> None:
+        raise NotImplementedError
+
+    def _task_initialize(self, plan: dict) -> None:
+        raise NotImplementedError
+
+    def _task_tracked_poses(self) -> dict:
+        raise NotImplementedError
+
+    def _task_flags(self, prev: dict, now: dict) -> dict:
+        raise NotImplementedError
+
+    def _task_success_flags(self) -> tuple[str, ...]:
+        raise NotImplementedError
+
+    def _task_masks(self) -> list[SegmentationIds]:
+        raise NotImplementedError
+
+
+def is_static(prev: sapien.Pose, now: sapien.Pose, max_v: float, max_ang_v: float) -> bool:
+    """The contract's "static": displacement and rotation over one step within max_v / max_ang_v x dt."""
+    disp = np.linalg.norm(np.asarray(now.p) - np.asarray(prev.p))
+    dq = (prev.inv() * now).q
+    angle = 2 * np.arccos(np.clip(abs(dq[0]), 0.0, 1.0))
+    return bool(disp <= max_v * C.STEP_DT and angle <= max_ang_v * C.STEP_DT)
+
+
+def link_pose(link) -> sapien.Pose:
+    return link._objs[0].entity_pose
