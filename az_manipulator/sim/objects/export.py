@@ -90,13 +90,12 @@ def export_partnet(spec: ArticulationSpec, out_dir: str | os.PathLike) -> Path:
         if j.parent == spec.links[0].name:
             origin = root_fix @ origin
         r, p, y = _rpy_of(origin)
-        x, yy, z = origin[:3, 3]
         lim = ""
         if j.type in ("revolute", "prismatic"):
-            lim = f'<limit lower="{j.lower!r}" upper="{j.upper!r}" effort="1000" velocity="10"/>'
+            lim = f'<limit lower="{_num(j.lower)}" upper="{_num(j.upper)}" effort="1000" velocity="10"/>'
         lines.append(
-            f'  <joint name="joint_{ji}" type="{j.type}"><origin xyz="{x!r} {yy!r} {z!r}" rpy="{r!r} {p!r} {y!r}"/>'
-            f'<axis xyz="{j.axis[0]!r} {j.axis[1]!r} {j.axis[2]!r}"/><parent link="{names[j.parent]}"/>'
+            f'  <joint name="joint_{ji}" type="{j.type}"><origin xyz="{_vec(origin[:3, 3])}" rpy="{_vec((r, p, y))}"/>'
+            f'<axis xyz="{_vec(j.axis)}"/><parent link="{names[j.parent]}"/>'
             f'<child link="{names[j.child]}"/>{lim}</joint>')
     lines.append('</robot>')
     urdf = out / "mobility.urdf"
@@ -104,6 +103,14 @@ def export_partnet(spec: ArticulationSpec, out_dir: str | os.PathLike) -> Path:
     (out / "meta.json").write_text(json.dumps({"model_cat": spec.meta.get("category", "unknown"),
                                                 "generator": "az_manipulator", **_jsonable(spec.meta)}, indent=1))
     return urdf
+
+
+def _num(v) -> str:
+    return "%.10g" % float(v)
+
+
+def _vec(v) -> str:
+    return " ".join(_num(x) for x in v)
 
 
 def _jsonable(d: dict) -> dict:

@@ -21,8 +21,7 @@ def load_partnet_folder(scene, folder: str | os.PathLike, name: str, scale: floa
     loader.fix_root_link = fix_root
     loader.scale = scale
     loader.load_multiple_collisions_from_file = True
-    material = sapien.physx.PhysxMaterial(friction, friction, 0.0)
-    loader.set_material(material)
+    loader.set_material(friction, friction, 0.0)
     loader.set_density(density)
     parsed = loader.parse(str(urdf))
     builder = parsed["articulation_builders"][0]

@@ -90,7 +90,7 @@ class OpenCabinetEnv(ChallengeEnv):
         lo, hi = collision_bounds(self.cabinet)
         shift = np.array([-(lo[0] + hi[0]) / 2, -(lo[1] + hi[1]) / 2, -lo[2]])
         root = self.cabinet._objs[0].root
-        root.pose = sapien.Pose(root.pose.p + shift, root.pose.q)
+        root.entity_pose = sapien.Pose(root.entity_pose.p + shift, root.entity_pose.q)
         self._active_joint_names = [j.name for j in self.cabinet._objs[0].get_active_joints()]
 
     def _task_initialize(self, plan):
