@@ -25,6 +25,8 @@ snopt:
   major_iterations_limit: 200
   major_feasibility_tolerance: 1.0e-6
   major_optimality_tolerance: 1.0e-3
+# Fallback only (builds without SNOPT): about 20 ms a solve. Its last iterate is re-checked like any
+# other, and a short iteration cap measured better than a long one (30 targets: 100 % vs 93 %).
 ipopt:
-  max_iter: 300
-  tol: 1.0e-6
+  max_iter: 50
+  tol: 1.0e-4

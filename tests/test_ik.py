@@ -9,7 +9,7 @@ from az_manipulator.planning.ik import GripperTarget, IKConfig, RobotKinematics,
 from az_manipulator.planning.robot_model import tcp_link
 from az_manipulator.planning.target_sampling import sample_targets
 
-N_TARGETS = 120
+N_TARGETS = 200
 
 
 @pytest.fixture(scope="module")
@@ -80,6 +80,48 @@ def test_tcp_sits_on_the_hand_axis(single):
     tcp = single.tcp_pose(q, "right")
     np.testing.assert_allclose(tcp[:3, 3], hand[:3, 3] + 0.1034 * hand[:3, 2], atol=1e-9)
     np.testing.assert_allclose(tcp[:3, :3], hand[:3, :3], atol=1e-9)
+
+
+def urdf_fk(urdf_path, q_by_joint, link):
+    """World pose of ``link`` composed joint by joint from the URDF text: an FK independent of Drake."""
+    import xml.etree.ElementTree as ET
+    from scipy.spatial.transform import Rotation
+
+    joints = {j.find("child").get("link"): j for j in ET.parse(urdf_path).getroot().findall("joint")}
+    chain = []
+    while link in joints:
+        chain.append(joints[link])
+        link = joints[link].find("parent").get("link")
+    T = np.eye(4)
+    for j in reversed(chain):
+        origin = j.find("origin")
+        xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
+        rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
+        J = np.eye(4)
+        J[:3, :3] = Rotation.from_euler("xyz", rpy).as_matrix()  # URDF: Rz(yaw) Ry(pitch) Rx(roll)
+        J[:3, 3] = xyz
+        axis_el = j.find("axis")
+        axis = np.array([float(v) for v in axis_el.get("xyz").split()]) if axis_el is not None else np.array([1.0, 0, 0])
+        M = np.eye(4)
+        qj = q_by_joint.get(j.get("name"), 0.0)
+        if j.get("type") in ("revolute", "continuous"):
+            M[:3, :3] = Rotation.from_rotvec(axis * qj).as_matrix()
+        elif j.get("type") == "prismatic":
+            M[:3, 3] = axis * qj
+        T = T @ J @ M
+    return T
+
+
+@pytest.mark.parametrize("arms", ["single", "dual"])
+def test_fk_matches_urdf_composed_by_hand(arms, single, dual):
+    kin = single if arms == "single" else dual
+    rng = np.random.default_rng(5)
+    src = kin.model.panda_urdf_source
+    for _ in range(5):
+        q = rng.uniform(np.maximum(kin.model.lower, -2.0), np.minimum(kin.model.upper, 2.0))
+        by_name = dict(zip(kin.joint_names, q))
+        for side in kin.sides:
+            np.testing.assert_allclose(kin.tcp_pose(q, side), urdf_fk(src, by_name, tcp_link(side)), atol=1e-9)
 
 
 def check_independently(kin, q, targets):
@@ -168,3 +210,35 @@ def test_dual_arm_two_targets(dual):
 def test_wrong_side_is_refused(single):
     with pytest.raises(ValueError, match="left"):
         single.solve_ik(single.model.start_configuration(), [GripperTarget("left", np.zeros(3))])
+
+
+def test_policy_side_never_imports_the_simulator():
+    import subprocess
+    import sys
+    code = ("import sys, numpy as np\n"
+            "import az_manipulator.planning.ik, az_manipulator.planning.target_sampling\n"
+            "import az_manipulator.control, az_manipulator.behavior\n"
+            "from az_manipulator.planning.ik import RobotKinematics\n"
+            "RobotKinematics('single').forward(np.zeros(13))\n"
+            "bad = [m for m in sys.modules if m.split('.')[0] in ('mani_skill', 'sapien')]\n"
+            "assert not bad, bad\n")
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_ipopt_fallback_solves_too():
+    from dataclasses import replace
+    kin = RobotKinematics("single", replace(IKConfig.load(), solver="ipopt"))
+    assert kin.solver_name.lower() == "ipopt"
+    q0 = kin.model.start_configuration(height=0.5)
+    targets = sample_targets(kin, q0, 5, np.random.default_rng(11))
+    results = [kin.solve_ik(q0, t) for t in targets]
+    assert sum(r.success for r in results) >= 4
+    for r, t in zip(results, targets):
+        if r.success:
+            check_independently(kin, r.q, t)
+
+
+def test_stripped_urdf_has_no_meshes(single):
+    from az_manipulator.planning.robot_model import drake_urdf
+    text = drake_urdf("dual").read_text()
+    assert "filename=" not in text and "<mimic" not in text and "<visual" not in text

@@ -75,7 +75,7 @@ class IKConfig:
         return load_config(cls, name)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # eq=False: numpy fields make == ambiguous
 class GripperTarget:
     """Where one gripper's TCP should go, in the world frame.
 
@@ -91,6 +91,14 @@ class GripperTarget:
     pos_tol: float | None = None
     rot_tol: float | None = None
     axis_only: bool = False
+
+    def __post_init__(self):
+        if np.shape(self.position) != (3,):
+            raise ValueError(f"GripperTarget.position must have shape (3,), got {np.shape(self.position)}")
+        if self.rotation is not None and np.shape(self.rotation) != (3, 3):
+            raise ValueError(f"GripperTarget.rotation must be 3x3, got {np.shape(self.rotation)}")
+        if self.axis_only and self.rotation is None:
+            raise ValueError("GripperTarget.axis_only needs rotation (its column 2 is the approach axis)")
 
     @staticmethod
     def approach(side: str, position, axis, pos_tol=None, rot_tol=None) -> "GripperTarget":
@@ -108,6 +116,7 @@ class IKResult:
     failure: str | None  # which constraint failed, for logs
     solve_time_s: float
     errors: dict = field(default_factory=dict)  # e.g. {"right": {"pos_m": ..., "rot_rad": ...}}
+    solver_status: str = ""  # the solver's own verdict, for logs
 
 
 def rotation_angle(R_a: np.ndarray, R_b: np.ndarray) -> float:
@@ -188,6 +197,8 @@ class RobotKinematics:
         (the previous solution of this instance, when there is one).
         """
         t0 = time.perf_counter()
+        if warm_start not in ("current", "last"):
+            raise ValueError(f"warm_start must be 'current' or 'last', got {warm_start!r}")
         q_current = np.asarray(q_current, float)
         if q_current.shape != (self.nq,):
             raise ValueError(f"q_current must have shape ({self.nq},), got {q_current.shape}")
@@ -199,7 +210,8 @@ class RobotKinematics:
         d_min = self.config.body_distance.min_distance_m if min_body_distance is None else min_body_distance
         lower, upper = self._bounds(q_current, movable)
 
-        ik = InverseKinematics(self.model.plant, with_joint_limits=False)
+        # The program evaluates its constraints in our one context rather than allocating its own.
+        ik = InverseKinematics(self.model.plant, self.model.context, with_joint_limits=False)
         prog, q_var = ik.get_mutable_prog(), ik.q()
         prog.AddBoundingBoxConstraint(self.model.to_drake(lower), self.model.to_drake(upper), q_var)
         for t in targets:
@@ -217,20 +229,24 @@ class RobotKinematics:
         q_sol = self.model.from_drake(result.GetSolution(q_var)) if result.get_x_val().size else None
 
         if q_sol is None or not np.all(np.isfinite(q_sol)):
-            return IKResult(False, None, f"solver status {result.get_solution_result().name}: no solution",
-                            time.perf_counter() - t0)
-        violations, errors = self.check(q_sol, targets, q_current, movable, d_min, lower, upper)
-        if not result.is_success():
-            violations.insert(0, f"solver status {result.get_solution_result().name}")
+            status = result.get_solution_result().name
+            return IKResult(False, None, f"solver status {status}: no finite solution", time.perf_counter() - t0,
+                            solver_status=status)
+        # Success is decided by our own FK re-check of every constraint, not by the solver's word:
+        # a solver "success" outside tolerance fails, and an iterate that meets every
+        # tolerance is usable even if the solver stopped short of optimality.
+        violations, errors = self.check(q_sol, targets, d_min, lower, upper)
+        status = result.get_solution_result().name
         ok = not violations
         if ok:
             self.last_solution = q_sol
-        return IKResult(ok, q_sol if ok else None, None if ok else "; ".join(violations),
-                        time.perf_counter() - t0, errors)
+        failure = None if ok else f"solver status {status}; " + "; ".join(violations)
+        return IKResult(ok, q_sol if ok else None, failure, time.perf_counter() - t0, errors, status)
 
-    def check(self, q: np.ndarray, targets: list[GripperTarget], q_current: np.ndarray, movable: np.ndarray,
-              d_min: float, lower: np.ndarray, upper: np.ndarray) -> tuple[list[str], dict]:
-        """Every tolerance re-checked with FK; returns (violation messages, measured errors)."""
+    def check(self, q: np.ndarray, targets: list[GripperTarget], d_min: float, lower: np.ndarray,
+              upper: np.ndarray) -> tuple[list[str], dict]:
+        """Every tolerance re-checked with FK; returns (violation messages, measured errors).
+        ``lower``/``upper`` pin the joints that were not allowed to move to their current value."""
         violations, errors = [], {}
         poses = self.forward(q)
         for t in targets:

@@ -98,6 +98,7 @@ class RobotModel:
         upper = self.plant.GetPositionUpperLimits()[self.drake_index]
         self.lower, self.upper = lower, upper  # action order; the yaw joint is +-inf (continuous)
         self.tcp_frames = {s: self.plant.GetFrameByName(tcp_link(s)) for s in self.sides}
+        self.panda_urdf_source = panda_dir() / URDF_NAMES[arms]  # the original, for independent checks
 
     @property
     def nq(self) -> int:

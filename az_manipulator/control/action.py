@@ -1,0 +1,80 @@
+"""Desired joint velocities -> the challenge's normalized action in [-1, 1].
+
+The base x/y velocity is planned in the world frame, but the action wants it in the robot's
+own frame (the base starts turned by up to +-0.05 pi; the 2021 cabinet code forgot this).
+"""
+from __future__ import annotations
+
+import enum
+import math
+
+import numpy as np
+
+from az_manipulator.control.settings import ActionRanges
+from az_manipulator.obs_format import ARM_JOINTS, joint_names
+
+
+class FingerCommand(enum.IntEnum):
+    """Finger action: a position target of action * 0.04 m, so in effect the sign opens or closes."""
+    OPEN = 1
+    CLOSE = -1
+
+    @classmethod
+    def parse(cls, value) -> "FingerCommand":
+        """From a FingerCommand, +1 / -1, or "open" / "close" (the behavior trees' words)."""
+        if isinstance(value, str):
+            return cls[value.upper()]
+        return cls(int(value))
+
+
+def sides_of(arms: str) -> tuple[str, ...]:
+    return ("right",) if arms == "single" else ("right", "left")
+
+
+def finger_indices(arms: str) -> dict[str, list[int]]:
+    names = joint_names(arms)
+    return {s: [names.index(n) for n in ARM_JOINTS[s][7:]] for s in sides_of(arms)}
+
+
+def velocity_ranges(arms: str, ranges: ActionRanges) -> np.ndarray:
+    """Physical velocity of action +1 per action entry; NaN at the fingers (not velocities)."""
+    names = joint_names(arms)
+    out = np.full(len(names), ranges.arm_rad_s)
+    out[0:2], out[2], out[3] = ranges.base_xy_m_s, ranges.base_yaw_rad_s, ranges.height_m_s
+    for idx in finger_indices(arms).values():
+        out[idx] = np.nan
+    return out
+
+
+def world_to_robot_xy(v_world_xy, base_yaw: float) -> np.ndarray:
+    """Rotate a world-frame planar velocity into the frame of a base turned by ``base_yaw``."""
+    c, s = math.cos(base_yaw), math.sin(base_yaw)
+    vx, vy = np.asarray(v_world_xy, float)
+    return np.array([c * vx + s * vy, -s * vx + c * vy])
+
+
+def wrap_angle(a):
+    """Angle(s) wrapped to [-pi, pi)."""
+    return (np.asarray(a, float) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def velocities_to_action(qdot_world: np.ndarray, base_yaw: float, ranges: ActionRanges, arms: str,
+                         fingers: dict[str, FingerCommand] | None = None) -> np.ndarray:
+    """Normalized, clipped action from desired velocities in action order (base x/y in the world frame).
+
+    ``fingers``: per arm side OPEN or CLOSE (or "open" / "close"); sides left out open (the fingers' entries of
+    ``qdot_world`` are ignored).
+    """
+    qdot = np.asarray(qdot_world, float).copy()
+    names = joint_names(arms)
+    if qdot.shape != (len(names),):
+        raise ValueError(f"qdot_world must have shape ({len(names)},), got {qdot.shape}")
+    qdot[0:2] = world_to_robot_xy(qdot[0:2], base_yaw)
+    scale = velocity_ranges(arms, ranges)
+    action = np.zeros(len(names))
+    moving = ~np.isnan(scale)
+    action[moving] = qdot[moving] / scale[moving]
+    fingers = fingers or {}
+    for side, idx in finger_indices(arms).items():
+        action[idx] = float(FingerCommand.parse(fingers.get(side, FingerCommand.OPEN)))
+    return np.clip(action, -1.0, 1.0)
