@@ -19,7 +19,7 @@ left is +y.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -28,6 +28,7 @@ from .spec import ArticulationSpec, Box, Cylinder, JointSpec, LinkSpec, Part, Po
 KINDS = ("drawer", "door")
 HANDLE_STYLES = ("horizontal_bar", "vertical_bar", "knob", "edge_pull")
 MAX_TARGET_LINKS = 6
+MIN_SCALE, MAX_SCALE = 0.25, 2.0  # the dataset's scales lie in 0.28-0.81
 
 # Reachability: the mobile Panda's hand works up to about 1.4 m; keep the body a bit lower.
 MAX_HEIGHT = 1.3
@@ -173,7 +174,7 @@ def generate_cabinet(seed: int, kind: str, scale: float, num_target_links: int) 
     rows = _plan_required_rows(rng, kind, num_target_links)
     dims = _sample_size(rng, scale, _min_body_height(rows, style))
     rows = _add_optional_rows(rng, kind, rows, dims, style)
-    _place_rows(rng, rows, dims, style)
+    _place_rows(rows, dims, style)
 
     body = LinkSpec("body", _body_parts(rng, rows, dims, style))
     spec = ArticulationSpec(name=f"cabinet_{kind}_{seed}", links=[body], joints=[], density=500.0, friction=1.0)
@@ -200,8 +201,9 @@ def generate_cabinet(seed: int, kind: str, scale: float, num_target_links: int) 
 def _check_args(kind: str, scale: float, num_target_links: int) -> None:
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
-    if not 0.1 <= scale <= 2.0:
-        raise ValueError(f"scale {scale} is outside the supported range [0.1, 2.0]")
+    # Below ~0.25 (a 0.5 m diagonal) drawer boxes and handles no longer fit their fronts.
+    if not MIN_SCALE <= scale <= MAX_SCALE:
+        raise ValueError(f"scale {scale} is outside the supported range [{MIN_SCALE}, {MAX_SCALE}]")
     if not 1 <= num_target_links <= MAX_TARGET_LINKS:
         raise ValueError(f"num_target_links must be in 1..{MAX_TARGET_LINKS}, got {num_target_links}")
 
@@ -276,7 +278,7 @@ def _add_optional_rows(rng: np.random.Generator, kind: str, rows: list[_Row], di
     return rows
 
 
-def _place_rows(rng: np.random.Generator, rows: list[_Row], dims: _Dims, style: _Style) -> None:
+def _place_rows(rows: list[_Row], dims: _Dims, style: _Style) -> None:
     """Set each row's bay (``z0``, ``z1``) and the z range its fronts cover."""
     t = style.panel_t
     bottom, top = style.plinth + t, dims.height - t
@@ -466,7 +468,7 @@ class _HandleSize:
     lip_t: float  # edge pull plate thickness
     knob_radius: float
     knob_is_ball: bool
-    edge_margin: float = field(default=0.03)  # bar end / knob to the front's edge
+    edge_margin: float = 0.03  # bar end or knob to the front's edge
 
 
 def _sample_handle_size(rng: np.random.Generator) -> _HandleSize:
