@@ -77,6 +77,20 @@ def test_handle_and_link_masks_nonempty_for_every_test_target():
                 env.close()
 
 
+@pytest.mark.parametrize("env_id", ["OpenCabinetDrawer-v0", "OpenCabinetDoor-v0"])
+def test_masks_nonempty_at_start_of_test_levels(env_id):
+    # The levels the README's evaluation runs (0-29 of the test split); reduced-resolution
+    # cameras would lose small handles, so this runs at the contract's 400 x 160.
+    env = gym.make(env_id, split="test")
+    try:
+        for level in range(30):
+            obs, info = env.reset(seed=level)
+            counts = obs["pointcloud"]["seg"].sum(0)
+            assert counts[0] > 0 and counts[1] > 0, (level, info["model_id"], info["target_index"], counts)
+    finally:
+        env.close()
+
+
 def test_every_object_builds_and_settles():
     for env_id, kind in (("OpenCabinetDrawer-v0", "drawer"), ("OpenCabinetDoor-v0", "door")):
         for split in ("train", "test"):
