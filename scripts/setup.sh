@@ -37,17 +37,19 @@ if [ "$codename" = "bookworm" ]; then
   apt_cmds+=("printf 'Types: deb\nURIs: %s\nSuites: bookworm-backports\nComponents: main\nSigned-By: /usr/share/keyrings/debian-archive-keyring.gpg\n' '$uris' > $backports_file")
   apt_cmds+=("apt-get update")
   apt_cmds+=("DEBIAN_FRONTEND=noninteractive apt-get install -y -t bookworm-backports mesa-vulkan-drivers libvulkan1 libgl1 libegl1 libgomp1")
+  apt_cmds+=("DEBIAN_FRONTEND=noninteractive apt-get install -y chromium")
 else
   apt_cmds+=("apt-get update")
-  apt_cmds+=("DEBIAN_FRONTEND=noninteractive apt-get install -y mesa-vulkan-drivers libvulkan1 libgl1 libegl1 libgomp1")
+  apt_cmds+=("DEBIAN_FRONTEND=noninteractive apt-get install -y mesa-vulkan-drivers libvulkan1 libgl1 libegl1 libgomp1 chromium")
 fi
 
 have_lavapipe() { ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 && \
   dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null | awk -F'[.:-]' '{exit !($1>24 || ($1==24 && $2>=3))}'; }
 if [ "${AZ_SKIP_APT:-0}" = "1" ]; then
   echo "setup: AZ_SKIP_APT=1, not touching system packages"
-elif have_lavapipe; then
-  echo "setup: Mesa lavapipe >= 24.3 already installed"
+elif have_lavapipe && command -v chromium >/dev/null 2>&1; then
+  # chromium: the report tests open the HTML report headless
+  echo "setup: Mesa lavapipe >= 24.3 and chromium already installed"
 elif [ "$(id -u)" = "0" ]; then
   for c in "${apt_cmds[@]}"; do echo "+ $c"; bash -c "$c"; done
 else
