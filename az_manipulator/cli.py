@@ -9,7 +9,7 @@ COMMANDS = {
     "demo": ("az_manipulator.demo", "run one scripted episode and print what happened"),
     "eval": ("az_manipulator.evaluation.cli", "evaluate a policy over levels of the tasks"),
     "record": ("az_manipulator.recording", "record observation fixtures from episodes"),
-    "report": ("az_manipulator.reporting.report", "build an HTML report from an evaluation folder"),
+    "report": ("az_manipulator.reporting.report", "build an HTML report from evaluation folder(s)"),
     "render": ("az_manipulator.reporting.figures", "render figures from fixtures or a live episode"),
 }
 

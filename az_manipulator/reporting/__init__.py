@@ -1,0 +1,1 @@
+"""Pictures people would rather look at: evaluation reports and figures."""
