@@ -36,11 +36,11 @@ if [ "$codename" = "bookworm" ]; then
   backports_file=/etc/apt/sources.list.d/az-manipulator-backports.sources
   apt_cmds+=("printf 'Types: deb\nURIs: %s\nSuites: bookworm-backports\nComponents: main\nSigned-By: /usr/share/keyrings/debian-archive-keyring.gpg\n' '$uris' > $backports_file")
   apt_cmds+=("apt-get update")
-  apt_cmds+=("DEBIAN_FRONTEND=noninteractive apt-get install -y -t bookworm-backports mesa-vulkan-drivers libvulkan1 libgl1 libegl1 libgomp1")
+  apt_cmds+=("DEBIAN_FRONTEND=noninteractive apt-get install -y -t bookworm-backports mesa-vulkan-drivers libvulkan1 libgl1 libegl1 libgomp1 libusb-1.0-0")
   apt_cmds+=("DEBIAN_FRONTEND=noninteractive apt-get install -y chromium")
 else
   apt_cmds+=("apt-get update")
-  apt_cmds+=("DEBIAN_FRONTEND=noninteractive apt-get install -y mesa-vulkan-drivers libvulkan1 libgl1 libegl1 libgomp1 chromium")
+  apt_cmds+=("DEBIAN_FRONTEND=noninteractive apt-get install -y mesa-vulkan-drivers libvulkan1 libgl1 libegl1 libgomp1 libusb-1.0-0 chromium")
 fi
 
 have_lavapipe() { ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 && \

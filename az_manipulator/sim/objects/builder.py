@@ -9,7 +9,15 @@ from .spec import ArticulationSpec, Box, Cylinder, JointSpec, Part, Pose, Sphere
 
 # Collision group 2 bit shared by all links of one object: PhysX then skips contacts between
 # them (the cabinet contract: "collisions between the cabinet's moving links are ignored").
-SELF_COLLISION_BIT = 29
+# Not 29: ManiSkill marks the robot's links with bit 29 for its own disable_self_collisions, so
+# an object carrying 29 would never touch the robot. 30 is the robot/ground bit (tasks/base.py).
+SELF_COLLISION_BIT = 28
+
+
+def ignore_self_collisions(art) -> None:
+    """Same group-2 bit on every link of ``art``: PhysX skips contacts inside the object."""
+    for link in art.get_links():
+        link.set_collision_group_bit(group=2, bit_idx=SELF_COLLISION_BIT, bit=1)
 
 
 def to_sapien(p: Pose) -> sapien.Pose:
@@ -101,7 +109,8 @@ def build_articulation(scene, spec: ArticulationSpec, name: str, fix_root: bool,
                                     damping=joint_damping.get(j.name, 0.0))
         link_builders[lk.name] = lb
     art = builder.build(name=name, fix_root_link=fix_root)
+    for j in art.get_active_joints():  # the builders apply joint damping only, never friction
+        j._objs[0].set_friction(joint_friction.get(j.name, 0.0))
     if ignore_self_collision:
-        for link in art.get_links():
-            link.set_collision_group_bit(group=2, bit_idx=SELF_COLLISION_BIT, bit=1)
+        ignore_self_collisions(art)
     return art

@@ -7,13 +7,12 @@ from scipy.spatial.transform import Rotation
 
 from mani_skill.agents.base_agent import BaseAgent
 from mani_skill.agents.registration import register_agent
-from mani_skill.sensors.camera import CameraConfig
 
 from .. import contract as C
 from .controller import ChallengeControllerConfig
 from .urdf import robot_urdf
 
-from ...obs_format import BASE_JOINTS, ARM_JOINTS, SINGLE_ARM_JOINTS, DUAL_ARM_JOINTS  # noqa: F401
+from ...obs_format import SINGLE_ARM_JOINTS, DUAL_ARM_JOINTS
 CAMERA_MOUNT_LINK = "mobile_base"  # after the yaw joint, below the height actuator
 
 
@@ -39,8 +38,6 @@ class _MobilePanda(BaseAgent):
     # The URDF's body and arm meshes overlap at rest; with self-collision on, the first step
     # throws the arm and height actuator around. The original robot ignored self-collisions too.
     disable_self_collisions = True
-    camera_mount_height = 1.5
-    camera_size = (C.CAMERA_WIDTH, C.CAMERA_HEIGHT)
 
     def __init__(self, *args, **kwargs):
         self.urdf_path = str(robot_urdf(self.arms))
@@ -53,11 +50,9 @@ class _MobilePanda(BaseAgent):
 
     @property
     def _sensor_configs(self):
-        w, h = self.camera_size
-        return [CameraConfig(uid=f"base_camera_{i}", pose=camera_local_pose(self.camera_mount_height, yaw),
-                             width=w, height=h, fov=C.CAMERA_FOVY, near=C.CAMERA_NEAR, far=C.CAMERA_FAR,
-                             entity_uid=CAMERA_MOUNT_LINK, shader_pack="default")
-                for i, yaw in enumerate(C.CAMERA_YAWS)]
+        # The task owns the cameras (per-task mount height, camera_size); agent cameras with the
+        # same uids would override them.
+        return []
 
     def start_qpos(self, base_xy, base_yaw: float, height: float) -> np.ndarray:
         """Joint vector in ``joint_names`` order for the contract's start pose."""

@@ -14,7 +14,7 @@ import sapien
 from .. import contract as C
 from ..objects import splits
 from ..objects.builder import build_articulation
-from ..objects.loading import collision_bounds, handle_links, load_partnet_folder
+from ..objects.loading import articulation_bounds, handle_links, load_partnet_folder
 from ..observation import SegmentationIds, link_entity_ids, render_shape_ids
 from .base import ChallengeEnv, is_static, link_pose
 
@@ -87,7 +87,7 @@ class OpenCabinetEnv(ChallengeEnv):
         if not self.target_link_names:
             raise ValueError(f"cabinet {self.model_id} has no {self.KIND} with a handle")
         # Place the bottom at z = 0, centred at the origin in xy (a real model's frame is arbitrary).
-        lo, hi = collision_bounds(self.cabinet)
+        lo, hi = articulation_bounds(self.cabinet)
         shift = np.array([-(lo[0] + hi[0]) / 2, -(lo[1] + hi[1]) / 2, -lo[2]])
         root = self.cabinet._objs[0].root
         root.entity_pose = sapien.Pose(root.entity_pose.p + shift, root.entity_pose.q)

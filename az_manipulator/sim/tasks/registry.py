@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from ..robots import mobile_panda  # noqa: F401
+from ..robots import mobile_panda  # noqa: F401  (registers the agents with ManiSkill3)
 
 
 
