@@ -1,0 +1,68 @@
+"""Aggregates of episode records: flag means, success rates with Wilson intervals, reasons."""
+from __future__ import annotations
+
+import math
+from collections import Counter, defaultdict
+
+Z95 = 1.959963984540054
+
+
+def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """95 % Wilson score interval of a success rate (sound for small n and rates near 0 or 1)."""
+    if n == 0:
+        return 0.0, 1.0
+    p = successes / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def group_by_task(records: list[dict]) -> dict[tuple[str, str], list[dict]]:
+    groups: dict[tuple[str, str], list[dict]] = defaultdict(list)
+    for r in records:
+        groups[(r["env"], r["split"])].append(r)
+    return {k: sorted(v, key=lambda r: r["level"]) for k, v in sorted(groups.items())}
+
+
+def flag_means(records: list[dict]) -> dict[str, float]:
+    """Mean of every flag over the episodes that report it; ``success`` over all episodes
+    (an episode that crashed or timed out counts as a failure)."""
+    sums: dict[str, float] = defaultdict(float)
+    counts: dict[str, int] = defaultdict(int)
+    for r in records:
+        for key, value in (r.get("flags") or {}).items():
+            if key == "success" or value is None:
+                continue
+            sums[key] += float(value)
+            counts[key] += 1
+    means = {"success": sum(bool(r["success"]) for r in records) / len(records) if records else 0.0}
+    means.update({k: sums[k] / counts[k] for k in sorted(sums)})
+    return means
+
+
+def task_summary(records: list[dict]) -> dict:
+    n = len(records)
+    wins = sum(bool(r["success"]) for r in records)
+    lo, hi = wilson_interval(wins, n)
+    return {"episodes": n, "successes": wins, "success_rate": wins / n if n else 0.0, "ci95": (lo, hi),
+            "errors": sum(r.get("error") is not None for r in records),
+            "placeholder": any(r.get("placeholder") for r in records)}
+
+
+def failure_reason(record: dict) -> str | None:
+    """Why an unsuccessful episode failed: the error, else what the policy said, else its state."""
+    if record.get("success"):
+        return None
+    error = record.get("error")
+    if error:
+        return error.get("reason") or error.get("type") or "error"
+    if record.get("failure_reason"):
+        return str(record["failure_reason"])
+    if record.get("behavior_state") is not None:
+        return f"ended in state {record['behavior_state']}"
+    return "not solved (policy gave no reason)"
+
+
+def failure_counts(records: list[dict]) -> Counter:
+    return Counter(reason for reason in map(failure_reason, records) if reason is not None)

@@ -1,0 +1,81 @@
+"""Results files and the printed tables, all derived from episode records.
+
+- ``eval_results.csv``: the challenge's file, one row per env and split with the mean of each
+  evaluation flag (``success`` among them);
+- ``average_metrics.json``: ManiSkill2's file (metric -> mean), keyed by ``env/split``.
+"""
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+from .metrics import failure_counts, flag_means, group_by_task, task_summary
+
+CSV_FILE = "eval_results.csv"
+METRICS_FILE = "average_metrics.json"
+PLACEHOLDER_LABEL = "PLACEHOLDER (not our result)"
+ID_COLUMNS = ["env", "split", "policy", "config", "placeholder", "episodes"]
+
+
+def write_results(records: list[dict], out_dir: str | Path) -> None:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rows, metrics = [], {}
+    for (env, split), recs in group_by_task(records).items():
+        means = flag_means(recs)
+        summary = task_summary(recs)
+        first = recs[0]
+        rows.append({"env": env, "split": split, "policy": first["policy"], "config": first.get("config") or "",
+                     "placeholder": summary["placeholder"], "episodes": summary["episodes"], **means})
+        metrics[f"{env}/{split}"] = {**means, "episodes": summary["episodes"],
+                                     "success_ci95": list(summary["ci95"]), "placeholder": summary["placeholder"],
+                                     "policy": first["policy"], "config": first.get("config")}
+    flag_columns = ["success"] + sorted({k for row in rows for k in row} - set(ID_COLUMNS) - {"success"})
+    _atomic_write(out / CSV_FILE, lambda f: _write_csv(f, rows, ID_COLUMNS + flag_columns))
+    _atomic_write(out / METRICS_FILE, lambda f: json.dump(metrics, f, indent=2))
+
+
+def _write_csv(f, rows, columns) -> None:
+    writer = csv.DictWriter(f, fieldnames=columns, restval="")
+    writer.writeheader()
+    writer.writerows(rows)
+
+
+def _atomic_write(path: Path, write) -> None:
+    """Write beside and rename, so an interrupt never leaves half a results file."""
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    with tmp.open("w", newline="") as f:
+        write(f)
+    tmp.replace(path)
+
+
+def _table(header: list[str], rows: list[list[str]]) -> str:
+    widths = [max(len(str(c)) for c in col) for col in zip(header, *rows)]
+    fmt = "  ".join(f"{{:<{w}}}" for w in widths)
+    lines = [fmt.format(*header), fmt.format(*("-" * w for w in widths))]
+    lines += [fmt.format(*map(str, row)) for row in rows]
+    return "\n".join(lines)
+
+
+def success_table(records: list[dict]) -> str:
+    rows = []
+    for (env, split), recs in group_by_task(records).items():
+        s = task_summary(recs)
+        label = PLACEHOLDER_LABEL if s["placeholder"] else recs[0]["policy"]
+        if recs[0].get("config"):
+            label += f" [{recs[0]['config']}]"
+        lo, hi = s["ci95"]
+        rows.append([env, split, label, s["episodes"], f"{s['success_rate']:.3f}", f"[{lo:.3f}, {hi:.3f}]",
+                     s["errors"]])
+    return _table(["task", "split", "policy", "episodes", "success", "95% CI (Wilson)", "errors"], rows)
+
+
+def failure_table(records: list[dict]) -> str:
+    rows = []
+    for (env, split), recs in group_by_task(records).items():
+        for reason, count in failure_counts(recs).most_common():
+            rows.append([env, split, count, reason])
+    if not rows:
+        return "no failed episodes"
+    return _table(["task", "split", "episodes", "failure reason"], rows)
