@@ -25,6 +25,7 @@ from ..observation import SegmentationIds, capture_pointcloud, link_entity_ids
 from ..robots.mobile_panda import CAMERA_MOUNT_LINK, camera_local_pose
 
 OBS_MODES = ("pointcloud", "agent")
+SPLITS = ("train", "test")
 ROBOT_GROUND_BIT = 30  # collision group 2 bit shared by robot links and the ground
 FINGERTIP_OFFSET = np.array([0.0, 0.0, 0.045])  # finger link frame -> middle of the finger pad
 
@@ -84,6 +85,15 @@ class ChallengeEnv(BaseEnv):
         q = Rotation.from_euler("ZY", [yaw, pitch]).as_quat()
         return CameraConfig(uid="render_camera", pose=sapien.Pose(eye, [q[3], q[0], q[1], q[2]]),
                             width=512, height=384, fov=1.0, near=0.05, far=20, shader_pack="default")
+
+    # ------------------------------------------------------------------ models
+    def _select_models(self, models_of, what: str, split: str, model_id: str | None, model_path: str | None,
+                       model_scale: float) -> None:
+        """The split's models, or one model id, or a PartNet folder (``model_scale`` applies to folders)."""
+        models = models_of(split) if split in SPLITS else []
+        check_model_args(split, model_id, model_path, models, what)
+        self.split, self.models = split, models
+        self.fixed_model_id, self.model_path, self.model_scale = model_id, model_path, model_scale
 
     # ------------------------------------------------------------------ levels
     def _plan_level(self, level: int) -> dict:
@@ -255,3 +265,25 @@ def is_static(prev: sapien.Pose, now: sapien.Pose, max_v: float, max_ang_v: floa
 
 def link_pose(link) -> sapien.Pose:
     return link._objs[0].entity_pose
+
+
+def check_model_args(split, model_id, model_path, models, what: str) -> None:
+    """Shared kwarg validation of the dual-arm tasks (same semantics as the cabinet tasks)."""
+    if split not in SPLITS:
+        raise ValueError(f"split must be one of {SPLITS}, got {split!r}")
+    if model_id is not None and model_path is not None:
+        raise ValueError("give model_id or model_path, not both")
+    valid = [m.model_id for m in models]
+    if model_id is not None and model_id not in valid:
+        raise ValueError(f"unknown {what} model_id {model_id!r} for split {split!r}; valid: {valid}")
+
+
+def plan_model(rng, models, fixed_model_id, model_path):
+    """(registry entry or None, load key) of a level: the level picks the model unless one is fixed."""
+    if model_path is not None:
+        return None, ("path", str(model_path))
+    if fixed_model_id is not None:
+        entry = next(m for m in models if m.model_id == fixed_model_id)
+    else:
+        entry = models[int(rng.integers(len(models)))]
+    return entry, entry.model_id

@@ -31,7 +31,8 @@ from ..objects.bucket import BUCKET_DENSITY, BUCKET_SCALE, BUCKET_SURFACE_FRICTI
 from ..objects.builder import build_articulation, ignore_self_collisions
 from ..objects.loading import articulation_bounds, link_local_bounds, load_partnet_folder, read_folder_meta
 from .base import ChallengeEnv, is_static, link_pose
-from .push_chair import SPLITS, check_model_args, plan_model, tilt_of, wrap_angle, yaw_quat
+from .base import plan_model
+from .push_chair import tilt_of, wrap_angle, yaw_quat
 
 # ms1-tasks.md, MoveBucket
 PLATFORM_HALF_SIZE = (0.3, 0.3, 0.1)
@@ -65,13 +66,7 @@ class MoveBucketEnv(ChallengeEnv):
 
     def __init__(self, *args, split: str = "train", model_id: str | None = None, model_path: str | None = None,
                  model_scale: float = BUCKET_SCALE, **kwargs):
-        models = registry.bucket_models(split) if split in SPLITS else []
-        check_model_args(split, model_id, model_path, models, "bucket")
-        self.split = split
-        self.models = models
-        self.fixed_model_id = model_id
-        self.model_path = model_path
-        self.model_scale = model_scale  # PartNet folders only: the normalised model times this
+        self._select_models(registry.bucket_models, "bucket", split, model_id, model_path, model_scale)
         super().__init__(*args, **kwargs)
 
     # ------------------------------------------------------------------ levels

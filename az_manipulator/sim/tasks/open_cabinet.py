@@ -16,10 +16,7 @@ from ..objects import splits
 from ..objects.builder import build_articulation
 from ..objects.loading import articulation_bounds, handle_links, load_partnet_folder
 from ..observation import SegmentationIds, link_entity_ids, render_shape_ids
-from .base import ChallengeEnv, is_static, link_pose
-
-SPLITS = ("train", "test")
-
+from .base import ChallengeEnv, is_static, link_pose, plan_model
 
 class OpenCabinetEnv(ChallengeEnv):
     KIND = ""  # "drawer" | "door"
@@ -27,19 +24,8 @@ class OpenCabinetEnv(ChallengeEnv):
 
     def __init__(self, *args, split: str = "train", model_id: str | None = None, link_index: int | None = None,
                  model_path: str | None = None, model_scale: float = 1.0, **kwargs):
-        if split not in SPLITS:
-            raise ValueError(f"split must be one of {SPLITS}, got {split!r}")
-        self.split = split
-        self.models = splits.cabinet_models(self.KIND, split)
-        valid_ids = [m.model_id for m in self.models]
-        if model_id is not None and model_path is not None:
-            raise ValueError("give model_id or model_path, not both")
-        if model_id is not None and model_id not in valid_ids:
-            raise ValueError(f"unknown {self.KIND} cabinet model_id {model_id!r} for split {split!r}; "
-                             f"valid: {valid_ids}")
-        self.fixed_model_id = model_id
-        self.model_path = model_path
-        self.model_scale = model_scale
+        self._select_models(lambda s: splits.cabinet_models(self.KIND, s), f"{self.KIND} cabinet", split, model_id,
+                            model_path, model_scale)
         if link_index is not None:
             entries = [m for m in self.models if m.model_id == model_id] if model_id else []
             if model_id is None and model_path is None:
@@ -52,14 +38,7 @@ class OpenCabinetEnv(ChallengeEnv):
 
     # ------------------------------------------------------------------ levels
     def _task_plan(self, rng, level):
-        if self.model_path is not None:
-            entry, load_key = None, ("path", self.model_path)
-        elif self.fixed_model_id is not None:
-            entry = next(m for m in self.models if m.model_id == self.fixed_model_id)
-            load_key = entry.model_id
-        else:
-            entry = self.models[int(rng.integers(len(self.models)))]
-            load_key = entry.model_id
+        entry, load_key = plan_model(rng, self.models, self.fixed_model_id, self.model_path)
         target_u = float(rng.random())  # resolved into a link index once the model's targets are known
         d = rng.uniform(*C.CABINET_ROBOT_DIST)
         t = rng.uniform(*C.CABINET_ROBOT_ANGLE)

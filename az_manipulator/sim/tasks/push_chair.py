@@ -27,9 +27,8 @@ from ..objects.builder import build_articulation, ignore_self_collisions
 from ..objects.chair import CHAIR_DENSITY, CHAIR_SCALE, CHAIR_SURFACE_FRICTION, WHEEL_FRICTION
 from ..objects.loading import (articulation_bounds, load_partnet_folder,
                                read_folder_meta, urdf_visual_names)
-from .base import ChallengeEnv, is_static, link_pose
+from .base import ChallengeEnv, is_static, link_pose, plan_model
 
-SPLITS = registry.SPLITS
 # ms1-tasks.md, PushChair
 TARGET_RADIUS = 0.15
 CHAIR_TARGET_DIST = (0.8, 1.2)
@@ -73,41 +72,13 @@ def yaw_quat(yaw: float) -> list[float]:
     return [float(np.cos(yaw / 2)), 0.0, 0.0, float(np.sin(yaw / 2))]
 
 
-def check_model_args(split, model_id, model_path, models, what: str) -> None:
-    """Shared kwarg validation of the dual-arm tasks (same semantics as the cabinet tasks)."""
-    if split not in SPLITS:
-        raise ValueError(f"split must be one of {SPLITS}, got {split!r}")
-    if model_id is not None and model_path is not None:
-        raise ValueError("give model_id or model_path, not both")
-    valid = [m.model_id for m in models]
-    if model_id is not None and model_id not in valid:
-        raise ValueError(f"unknown {what} model_id {model_id!r} for split {split!r}; valid: {valid}")
-
-
-def plan_model(rng, models, fixed_model_id, model_path):
-    """(registry entry or None, load key) of a level: the level picks the model unless one is fixed."""
-    if model_path is not None:
-        return None, ("path", str(model_path))
-    if fixed_model_id is not None:
-        entry = next(m for m in models if m.model_id == fixed_model_id)
-    else:
-        entry = models[int(rng.integers(len(models)))]
-    return entry, entry.model_id
-
-
 class PushChairEnv(ChallengeEnv):
     TASK = "PushChair"
     SOLVER_POSITION_ITERATIONS = 15  # ms1-tasks.md PushChair
 
     def __init__(self, *args, split: str = "train", model_id: str | None = None, model_path: str | None = None,
                  model_scale: float = CHAIR_SCALE, **kwargs):
-        models = registry.chair_models(split) if split in SPLITS else []
-        check_model_args(split, model_id, model_path, models, "chair")
-        self.split = split
-        self.models = models
-        self.fixed_model_id = model_id
-        self.model_path = model_path
-        self.model_scale = model_scale  # PartNet folders only: the normalised model times this
+        self._select_models(registry.chair_models, "chair", split, model_id, model_path, model_scale)
         super().__init__(*args, **kwargs)
 
     # ------------------------------------------------------------------ levels
