@@ -1,0 +1,232 @@
+"""``az-manipulator render``: the paper's explanatory figures, from recorded fixtures or a live
+episode. Each writes one PNG.
+
+    az-manipulator render handles  [--fixture F] --out handles.png   accumulated handle points by step
+    az-manipulator render grasps   [--fixture F] --out grasps.png    antipodal grasp candidates
+    az-manipulator render chair    [--fixture F] --out chair.png     backrest PCA, centre, mean, truth
+    az-manipulator render rim      [--fixture F] --out rim.png       bucket rim slice
+    az-manipulator render keyframes --env ENV [--level L] --out strip.png   live episode key frames
+    az-manipulator render all --out DIR                             every fixture figure
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..perception.bucket import bucket_points, estimate_rim  # noqa: E402
+from ..perception.chair import chair_points, estimate_chair_frame  # noqa: E402
+from ..perception.cloud import split_observation  # noqa: E402
+from ..perception.fixtures import fixture_paths, load_fixture  # noqa: E402
+from ..perception.grasps import sample_antipodal_grasps  # noqa: E402
+from ..perception.handle import HandleAccumulator  # noqa: E402
+
+TASK_OF_FIGURE = {"handles": "OpenCabinetDrawer", "grasps": "OpenCabinetDoor", "chair": "PushChair",
+                  "rim": "MoveBucket"}
+
+
+def _fixture(path, task: str):
+    if path is not None:
+        return load_fixture(path)
+    paths = fixture_paths(task, "test")
+    if not paths:
+        raise FileNotFoundError(f"no {task} test fixtures; record some with `az-manipulator record`")
+    return load_fixture(paths[0])
+
+
+def _accumulate(fx) -> tuple[HandleAccumulator, list[np.ndarray]]:
+    acc, per_step = HandleAccumulator(), []
+    for frame in fx.frames_of("approach"):
+        cloud = split_observation(frame.obs, fx.task)
+        per_step.append(cloud.points("handle"))
+        acc.add_observation(cloud)
+    return acc, per_step
+
+
+def _front_view(ax, pts, **kw):
+    """Cabinet fronts face -x: look along +x, y to the right, z up."""
+    return ax.scatter(pts[:, 1], pts[:, 2], **kw)
+
+
+def handles(fx, out: Path) -> Path:
+    acc, per_step = _accumulate(fx)
+    est = acc.estimate
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    cmap = plt.get_cmap("viridis")
+    for k, pts in enumerate(per_step):
+        if len(pts):
+            _front_view(ax, pts, s=6, color=cmap(k / max(1, len(per_step) - 1)), label=f"step {k}: {len(pts)} pts")
+    truth = fx.frames_of("approach")[-1].truth["handle_centroid"]
+    if est.seen:
+        ax.scatter(est.centroid_m[1], est.centroid_m[2], marker="x", s=120, c="red", label="estimated centroid")
+    ax.scatter(truth[1], truth[2], marker="+", s=160, c="black", label="true centroid")
+    ax.set_xlabel("y (m)")
+    ax.set_ylabel("z (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(f"{fx.meta['model_id']}: handle points merged over steps ({est.orientation})", fontsize=9)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    return _save(fig, out)
+
+
+def grasps(fx, out: Path) -> Path:
+    acc, _ = _accumulate(fx)
+    cands = sample_antipodal_grasps(acc.points, acc.estimate, acc.surface_points)
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    surf = acc.surface_points
+    if len(surf):
+        _front_view(ax, surf[:: max(1, len(surf) // 3000)], s=1, c="0.8", label="door/drawer")
+    _front_view(ax, acc.points, s=5, c="tab:blue", label="handle")
+    for i, g in enumerate(cands[:10]):
+        half = g.closing * g.width_m / 2
+        a, b = g.position_m - half, g.position_m + half
+        ax.plot([a[1], b[1]], [a[2], b[2]], "-", color="tab:red" if i < 3 else "tab:orange",
+                lw=2.5 if i < 3 else 1, label="top-3 grasps (finger contacts)" if i == 0 else None)
+        ax.scatter(g.position_m[1], g.position_m[2], s=12, c="k")
+    ax.set_aspect("equal")
+    ax.set_xlabel("y (m)")
+    ax.set_ylabel("z (m)")
+    ax.set_title(f"{fx.meta['model_id']}: {len(cands)} antipodal grasp candidates")
+    ax.legend(fontsize=7)
+    return _save(fig, out)
+
+
+def chair(fx, out: Path) -> Path:
+    frame = fx.frames[0]
+    cloud = split_observation(frame.obs, fx.task)
+    pts = chair_points(cloud)
+    base_xy = frame.obs["agent"][[24, 25]] if len(frame.obs["agent"]) == 68 else None
+    est = estimate_chair_frame(pts, base_xy)
+    truth = frame.truth["chair_centre"]
+    fig, ax = plt.subplots(figsize=(5.5, 5))
+    ax.scatter(pts[:, 0], pts[:, 1], s=1, c=pts[:, 2], cmap="viridis", label="chair points (colour: height)")
+    if est.seen:
+        c = est.centre_m
+        for axis, name, col in ((est.backrest_axis, "backrest axis (PCA)", "tab:orange"),
+                                (est.front_axis, "front axis", "tab:green")):
+            ax.annotate("", xy=c[:2] + 0.3 * axis[:2], xytext=c[:2], arrowprops=dict(arrowstyle="->", color=col, lw=2))
+            ax.plot([], [], color=col, label=name)
+        ax.scatter(*c[:2], marker="x", s=140, c="red", label=f"estimated centre ({np.linalg.norm(c[:2] - truth[:2]) * 100:.1f} cm)")
+        ax.scatter(*est.mean_m[:2], marker="s", s=60, facecolors="none", edgecolors="blue",
+                   label=f"plain mean ({np.linalg.norm(est.mean_m[:2] - truth[:2]) * 100:.1f} cm)")
+    ax.scatter(truth[0], truth[1], marker="+", s=200, c="black", label="true centre")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"{fx.meta['model_id']}: chair frame from the backrest")
+    ax.legend(fontsize=7, loc="best")
+    return _save(fig, out)
+
+
+def rim(fx, out: Path) -> Path:
+    frame = fx.frames[0]
+    pts = bucket_points(split_observation(frame.obs, fx.task))
+    est = estimate_rim(pts)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.2))
+    if est.seen:
+        in_slice = np.abs(pts[:, 2] - est.height_m) < 0.01
+        d = np.linalg.norm(pts[:, :2] - est.centre_m[:2], axis=1)
+        a1.scatter(d[~in_slice], pts[~in_slice, 2], s=1, c="0.6", label="bucket points")
+        a1.scatter(d[in_slice], pts[in_slice, 2], s=3, c="tab:red", label="rim slice")
+        a1.axhline(est.height_m, color="tab:red", lw=0.8)
+        a1.axhline(float(frame.truth["rim_height"]), color="k", ls="--", lw=0.8, label="true rim height")
+        a2.scatter(pts[in_slice, 0], pts[in_slice, 1], s=3, c="tab:red")
+        t = np.linspace(0, 2 * np.pi, 200)
+        for r in (est.radius_m - est.thickness_m / 2, est.radius_m + est.thickness_m / 2):
+            a2.plot(est.centre_m[0] + r * np.cos(t), est.centre_m[1] + r * np.sin(t), "k-", lw=0.8)
+        a2.set_aspect("equal")
+        decision = "grasp" if est.graspable else "hug"
+        a2.set_title(f"rim from above: thickness {est.thickness_m * 100:.1f} cm -> {decision}")
+    a1.set_xlabel("distance from the rim centre (m)")
+    a1.set_ylabel("z (m)")
+    a1.legend(fontsize=7)
+    a1.set_title(f"{fx.meta['model_id']}: highest well-filled z-slice")
+    return _save(fig, out)
+
+
+def keyframes(env_id: str, level: int, out: Path, policy_spec: str = "user_solution:UserPolicy",
+              split: str = "test", max_frames: int = 6, camera_size=None) -> Path:
+    """Run one episode and keep a third-person frame whenever the policy's active node changes."""
+    import gymnasium as gym
+
+    import az_manipulator  # noqa: F401
+    from ..evaluation.policy_loading import load_policy_class
+
+    cls = load_policy_class(policy_spec)
+    policy = cls(env_id)
+    env = gym.make(env_id, split=split, **({"camera_size": camera_size} if camera_size else {}))
+    try:
+        obs, _ = env.reset(seed=level)
+        if hasattr(policy, "reset"):
+            policy.reset()
+        frames = [("initial", _frame(env))]
+        last, done = None, False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(policy.act(obs))
+            done = terminated or truncated
+            state = str(getattr(policy, "behavior_state", "") or "").split(" > ")[-1]
+            if state and state != last:
+                frames.append((f"step {info['elapsed_steps']}: {state}", _frame(env)))
+                last = state
+        frames.append((f"end: success={info['success']}", _frame(env)))
+    finally:
+        env.close()
+    if len(frames) > max_frames:
+        keep = np.linspace(0, len(frames) - 1, max_frames).round().astype(int)
+        frames = [frames[i] for i in keep]
+    fig, axes = plt.subplots(1, len(frames), figsize=(3.2 * len(frames), 2.8))
+    for ax, (title, img) in zip(np.atleast_1d(axes), frames):
+        ax.imshow(img)
+        ax.set_title(title, fontsize=8)
+        ax.axis("off")
+    return _save(fig, out)
+
+
+def _frame(env) -> np.ndarray:
+    img = env.unwrapped.render_rgb_array()
+    img = img.cpu().numpy() if hasattr(img, "cpu") else np.asarray(img)
+    return img[0] if img.ndim == 4 else img
+
+
+def _save(fig, out: Path) -> Path:
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+FIXTURE_FIGURES = {"handles": handles, "grasps": grasps, "chair": chair, "rim": rim}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="az-manipulator render", description=__doc__.splitlines()[0])
+    p.add_argument("figure", choices=[*FIXTURE_FIGURES, "keyframes", "all"])
+    p.add_argument("--fixture", type=Path, default=None, help="a recorded .npz (default: the first test fixture)")
+    p.add_argument("--env", default=None, help="keyframes: the task id")
+    p.add_argument("--level", type=int, default=0)
+    p.add_argument("--policy", default="user_solution:UserPolicy")
+    p.add_argument("--out", type=Path, required=True, help="PNG path (a folder for 'all')")
+    args = p.parse_args(argv)
+    try:
+        if args.figure == "all":
+            for name, fn in FIXTURE_FIGURES.items():
+                print(fn(_fixture(None, TASK_OF_FIGURE[name]), args.out / f"{name}.png"))
+        elif args.figure == "keyframes":
+            if args.env is None:
+                print("az-manipulator render keyframes: give --env", file=sys.stderr)
+                return 2
+            print(keyframes(args.env, args.level, args.out, args.policy))
+        else:
+            fx = _fixture(args.fixture, TASK_OF_FIGURE[args.figure])
+            print(FIXTURE_FIGURES[args.figure](fx, args.out))
+    except FileNotFoundError as err:
+        print(f"az-manipulator render: {err}", file=sys.stderr)
+        return 2
+    return 0
