@@ -208,3 +208,16 @@ class ThreadEnvPolicy(AgentZeroPolicy):
     @property
     def behavior_state(self):
         return ",".join(f"{k}={os.environ.get(k)}" for k in ("OMP_NUM_THREADS", "LP_NUM_THREADS", "MKL_NUM_THREADS"))
+
+
+class PrivilegedPolicy(AgentZeroPolicy):
+    """An oracle-style policy: the evaluator must hand it the unwrapped env after each reset."""
+
+    requires_privileged_env = True
+
+    def __init__(self, env_name, config=None):
+        super().__init__(env_name, config)
+        self.bound = []
+
+    def bind_env(self, env):
+        self.bound.append(env)

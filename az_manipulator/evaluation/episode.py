@@ -85,6 +85,7 @@ def run_episode(env, policy, task: dict, record: dict, video=None) -> dict:
     """Fill ``record`` by playing one episode. ``policy`` is a :class:`LoadedPolicy`."""
     level = int(task["level"])
     record["placeholder"] = policy.is_placeholder
+    record["privileged"] = policy.privileged
     action_shape = env.action_space.shape
     max_steps = getattr(env.spec, "max_episode_steps", None) or DEFAULT_MAX_STEPS
     latencies: list[float] = []
@@ -98,6 +99,7 @@ def run_episode(env, policy, task: dict, record: dict, video=None) -> dict:
         record["target_index"] = json_safe(info.get("target_index"))
         _film(video, env, task, 0, policy)
         phase = "policy_reset"
+        policy.bind_env(env)
         policy.reset(obs)
         for _ in range(max_steps):
             phase = "act"

@@ -126,6 +126,17 @@ class LoadedPolicy:
     def is_placeholder(self) -> bool:
         return bool(getattr(self.policy, "is_placeholder", False))
 
+    @property
+    def privileged(self) -> bool:
+        """A simulation-side oracle that reads simulator state (never a perception result)."""
+        return bool(getattr(self.policy, "requires_privileged_env", False))
+
+    def bind_env(self, env) -> None:
+        """Hand the simulator to a privileged oracle after each reset; other policies see only
+        observations."""
+        if self.privileged:
+            self.policy.bind_env(env.unwrapped)
+
     def reset(self, obs) -> None:
         if self.interface == MANISKILL2:
             self.policy.reset(obs)
