@@ -19,4 +19,4 @@ action_ranges:
   base_yaw_rad_s: 3.14
   height_m_s: 0.5
   arm_rad_s: 3.14
-  finger_m: 0.04            # finger position target = action * 0.04 m
+  finger_m: 0.04            # finger joint range: action -1..1 maps onto 0..0.04 m (+1 open, -1 closed)

@@ -15,7 +15,7 @@ from az_manipulator.obs_format import ARM_JOINTS, joint_names
 
 
 class FingerCommand(enum.IntEnum):
-    """Finger action: a position target of action * 0.04 m, so in effect the sign opens or closes."""
+    """Finger action: -1..1 maps onto the finger range 0..0.04 m (0 keeps the start opening), so +1 opens and -1 closes."""
     OPEN = 1
     CLOSE = -1
 
