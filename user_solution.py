@@ -10,12 +10,12 @@ import importlib
 import numpy as np
 
 PLACEHOLDER = "az_manipulator.policies.baselines:PlaceholderZeroPolicy"
-# The task policies are not written yet; each entry is swapped for its class when it lands.
+# The project's policy for each task (``--config paper|default`` picks the variant).
 TASK_POLICIES = {
-    "OpenCabinetDrawer-v0": PLACEHOLDER,
-    "OpenCabinetDoor-v0": PLACEHOLDER,
-    "PushChair-v0": PLACEHOLDER,
-    "MoveBucket-v0": PLACEHOLDER,
+    "OpenCabinetDrawer-v0": "az_manipulator.policies.open_cabinet:OpenCabinetDrawerPolicy",
+    "OpenCabinetDoor-v0": "az_manipulator.policies.open_cabinet:OpenCabinetDoorPolicy",
+    "PushChair-v0": "az_manipulator.policies.push_chair:PushChairPolicy",
+    "MoveBucket-v0": "az_manipulator.policies.move_bucket:MoveBucketPolicy",
 }
 
 

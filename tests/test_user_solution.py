@@ -50,7 +50,9 @@ def test_user_solution_does_not_import_the_simulator():
     import sys
 
     code = ("import sys, user_solution, numpy as np; p = user_solution.UserPolicy('PushChair-v0'); "
-            "p.act({'agent': np.zeros(68, np.float32)}); "
+            "pc = {'xyz': np.zeros((10, 3), np.float32), 'rgb': np.zeros((10, 3), np.float32), "
+            "'seg': np.zeros((10, 1), bool)}; "
+            "p.act({'agent': np.zeros(68, np.float32), 'pointcloud': pc}); "
             "bad = [m for m in ('sapien', 'mani_skill', 'torch') if m in sys.modules]; print(bad); "
             "sys.exit(1 if bad else 0)")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)

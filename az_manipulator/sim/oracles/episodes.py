@@ -27,6 +27,7 @@ class EpisodeResult:
     events: list[str] = field(default_factory=list)
     phases: list[tuple[str, int]] = field(default_factory=list)  # (phase, first step)
     wall_s: float = 0.0
+    act_ms: list[float] = field(default_factory=list)  # time of each act() call
 
 
 def make_env(env_name: str, split: str):
@@ -49,6 +50,14 @@ def contact_filter_problem(unwrapped) -> str | None:
             "SELF_COLLISION_BIT must not be 29, which ManiSkill's disable_self_collisions uses)")
 
 
+def checked_action(action, shape: tuple[int, ...]) -> np.ndarray:
+    """The oracle acts only through the task's normal action: the right shape, finite, in [-1, 1]."""
+    a = np.asarray(action, np.float32)
+    if a.shape != shape or not np.all(np.isfinite(a)) or np.any(np.abs(a) > 1.0):
+        raise ValueError(f"oracle action outside the action space {shape} x [-1, 1]: {a}")
+    return a
+
+
 def run_episode(env, oracle, level: int) -> EpisodeResult:
     """One episode at ``level`` with the evaluator's call order: reset, bind_env, reset, act..."""
     start = time.perf_counter()
@@ -59,11 +68,14 @@ def run_episode(env, oracle, level: int) -> EpisodeResult:
     phases: list[tuple[str, int]] = []
     steps = 0
     done = False
+    act_ms = []
     while not done:
+        t = time.perf_counter()
         action = oracle.act(obs)
+        act_ms.append((time.perf_counter() - t) * 1e3)
         if not phases or phases[-1][0] != oracle.behavior_state:
             phases.append((oracle.behavior_state, steps))
-        obs, _, terminated, truncated, info = env.step(np.asarray(action, np.float32))
+        obs, _, terminated, truncated, info = env.step(checked_action(action, env.action_space.shape))
         steps += 1
         done = terminated or truncated
     grasp = oracle.plan.grasp
@@ -71,7 +83,7 @@ def run_episode(env, oracle, level: int) -> EpisodeResult:
                          grasp_style=grasp.style if grasp else None, success=bool(info["success"]), steps=steps,
                          open_fraction=float(info["open_fraction"]), behavior_state=oracle.behavior_state,
                          failure_reason=oracle.failure_reason, events=list(oracle.events), phases=phases,
-                         wall_s=time.perf_counter() - start)
+                         wall_s=time.perf_counter() - start, act_ms=act_ms)
 
 
 def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:

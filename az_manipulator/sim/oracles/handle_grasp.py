@@ -85,8 +85,8 @@ def _pose(R: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 def handle_grasps(spec: ArticulationSpec, link_name: str, finger_clearance: float, hook_clearance: float,
                   tip_clearance: float) -> list[HandleGrasp]:
-    """Candidate grasps of the link's handle, best first: both rolls about the approach axis
-    (the fingers close along +-y of the TCP, so each closing axis gives two TCP poses).
+    """Candidate grasps of the link's handle: the two rolls about the approach axis (the
+    fingers close along +-y of the TCP).
 
     ``hook_clearance``: gap between the handle's front and the pads' rear faces in a hook grasp;
     ``tip_clearance``: gap the fingertips keep from the front face.
@@ -97,25 +97,18 @@ def handle_grasps(spec: ArticulationSpec, link_name: str, finger_clearance: floa
     half = part_half_extents(part)
     face_x = front_face_x(parts)
     tip_limit_x = face_x - tip_clearance - PAD_TIP_Z  # the deepest the TCP may go
-    # Close across the handle's thinner side (a horizontal bar: vertically); a round knob: either,
-    # vertical first (the arm's natural wrist roll).
+    # Close across the handle's thinner side (a horizontal bar: vertically). A round knob:
+    # horizontally, so that the pads' 17 mm width lies vertically; a door's knob moves sideways
+    # in the pads when the TCP lags along the arc, and would slip out of their side.
     vertical, horizontal = np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
-    if abs(half[1] - half[2]) <= 1e-6:
-        axes = [vertical, horizontal]
-    else:
-        axes = [vertical] if half[2] < half[1] else [horizontal]
+    axis = vertical if half[2] < half[1] - 1e-6 else horizontal
     if part.name.startswith("handle_lip"):
         style, tcp_x = "pinch", min(centre[0], tip_limit_x)
     else:
         # Handle just behind the pads; if the gap behind it is too shallow, pinch it instead.
         hook_x = centre[0] + half[0] - PAD_REAR_Z + hook_clearance
         style, tcp_x = ("hook", hook_x) if hook_x <= tip_limit_x else ("pinch", min(centre[0], tip_limit_x))
-    grasps = []
-    for axis in axes:
-        half_width = float(np.dot(half, axis))
-        open_m = float(np.clip(half_width + finger_clearance, 0.0, 0.04))
-        p = np.array([tcp_x, centre[1], centre[2]])
-        for sign in (1.0, -1.0):
-            R = tcp_rotation(sign * axis)
-            grasps.append(HandleGrasp(style, _pose(R, p), open_m, half_width))
-    return grasps
+    half_width = float(np.dot(half, axis))
+    open_m = float(np.clip(half_width + finger_clearance, 0.0, 0.04))
+    p = np.array([tcp_x, centre[1], centre[2]])
+    return [HandleGrasp(style, _pose(tcp_rotation(sign * axis), p), open_m, half_width) for sign in (1.0, -1.0)]

@@ -2,7 +2,7 @@
 
 SAPIEN's joint frame (``get_global_pose``) has the joint axis as its x axis; a positive joint
 value turns the child about that axis by the right-hand rule (revolute) or slides it along it
-(prismatic). Verified against ``set_qpos`` to 1e-7.
+(prismatic). Checked against the simulator's own link poses at other joint values: 1e-7 m.
 """
 from __future__ import annotations
 

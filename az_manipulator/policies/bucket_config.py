@@ -1,0 +1,141 @@
+"""Typed parameters of the MoveBucket policy; ``configs/MoveBucket_{paper,default}.yaml`` are
+their one source (no defaults here, so a YAML key cannot silently fall back to code)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from az_manipulator.config import load_config
+from az_manipulator.policies.bucket_perception import BucketPerceptionParams
+
+VARIANTS = ("default", "paper")
+
+
+@dataclass
+class BucketBelief:
+    smoothing: float  # new estimate weight in the running mean
+    gate_m: float  # an estimate this far from the belief means the bucket is elsewhere now
+
+
+@dataclass
+class Decision:
+    grasp_thin_rims: bool  # thin rims (the perception's verdict) are grasped, thick ones hugged;
+    # false: every bucket is hugged
+
+
+@dataclass
+class HugParams:
+    """Both hands horizontal, pointing at the bucket from its two sides, under the lip."""
+    hold_distance_m: float  # bucket centre this far ahead of the base centre
+    below_lip_m: float  # TCP this far under the lip's underside (no lip seen: under the rim top)
+    lip_default_m: float  # lip height assumed when its underside is not seen
+    pre_clearance_m: float  # pre-hug: TCP this far outside the rim's outer radius
+    wall_thickness_m: float  # the wall's outer face is this far outside the rim's inner radius
+    squeeze_m: float  # hug: TCP this far inside the wall (the arms press, the hands stop at it)
+    squeeze_steps: int  # steps the squeeze gets before lifting
+    pos_tol_m: float
+    rot_tol_rad: float
+
+
+@dataclass
+class GraspParams:
+    """Both grippers pointing down, straddling the rim on opposite sides, closing radially."""
+    hold_distance_m: float
+    depth_m: float  # TCP this far below the rim top (the finger pads reach ~1 cm past the TCP)
+    radial_offset_m: float  # TCP this far outside the rim's middle (the inner finger clears the handle)
+    pre_height_m: float  # pre-grasp: TCP this far above the rim top
+    close_steps: int
+    clutter_per_point: float  # cost of one handle point in a grasp sector ...
+    turn_per_rad: float  # ... against one radian of base turn the pair needs
+    pos_tol_m: float
+    rot_tol_rad: float
+
+
+@dataclass
+class ReachParams:
+    seed_height_m: float  # the IK starts from the start arm pose at this body height (hands low)
+    base_m: float  # pre-pose reached: base within this of its target ...
+    yaw_rad: float  # ... heading within this ...
+    height_m: float  # ... height actuator within this ...
+    arm_rad: float  # ... and every arm joint within this
+    close_at_rad: float  # grasp: the fingers close once the arm joints are this close to the grasp pose
+
+
+@dataclass
+class LiftParams:
+    height_m: float  # lift the bucket by this much (its bottom clears the 0.1 m platform)
+    reached_m: float  # height actuator within this of its target: lifted
+    slip_m: float  # rim seen this far below where the hands hold it: the bucket slipped
+
+
+@dataclass
+class CarryParams:
+    speed_m_s: float
+    slow_gain_per_s: float
+    min_speed_m_s: float
+    stop_m: float  # bucket centre this close to the target: set it down
+
+
+@dataclass
+class SetDownParams:
+    clearance_m: float  # lower until the bucket's bottom is this far above the platform top
+    reached_m: float
+    settle_steps: int  # steps holding still at the bottom before letting go
+
+
+@dataclass
+class ReleaseParams:
+    open_steps: int  # steps the hands get to open (fingers, or hug arms moving out)
+    raise_m: float  # grasp: the hands rise this far above the rim before backing off
+    back_off_m: float
+    back_off_speed_m_s: float
+    back_off_slow_gain_per_s: float
+    reached_m: float
+    open_arm_rad: float  # hug: arm joints within this of the pre-hug spacing: let go
+
+
+@dataclass
+class DoneParams:
+    tolerance_m: float  # delivered: bucket centre within this of the target (the task's is 0.3)
+    on_platform_tol_m: float  # ... and its rim this close to where it stands on the platform
+    max_attempts: int
+
+
+@dataclass
+class TreeBudgets:
+    see_steps: int
+    reach_steps: int
+    hold_steps: int
+    lift_steps: int
+    carry_steps: int
+    set_down_steps: int
+    release_steps: int
+
+
+@dataclass
+class Control:
+    yaw_kp: float | None  # base-rotation PID gains; None keeps configs/control_default.yaml's
+    yaw_ki: float | None
+
+
+@dataclass
+class MoveBucketConfig:
+    variant: str
+    perception: BucketPerceptionParams
+    belief: BucketBelief
+    decision: Decision
+    hug: HugParams
+    grasp: GraspParams
+    reach: ReachParams
+    lift: LiftParams
+    carry: CarryParams
+    set_down: SetDownParams
+    release: ReleaseParams
+    done: DoneParams
+    budgets: TreeBudgets
+    control: Control
+
+    @classmethod
+    def load(cls, variant: str = "default") -> "MoveBucketConfig":
+        if variant not in VARIANTS:
+            raise ValueError(f"MoveBucket policy variant must be one of {VARIANTS}, got {variant!r}")
+        return load_config(cls, f"MoveBucket_{variant}")

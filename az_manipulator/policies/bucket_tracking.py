@@ -1,0 +1,87 @@
+"""One belief about the bucket, kept across steps (the bucket policy's one stateful piece of
+perception).
+
+Free, the bucket stands still: estimates are averaged into the belief. Held, it moves with the
+robot: its centre is kept in the robot frame and its rim height relative to the height
+actuator, so a step with the rim hidden (by the arms, or sliding out of view) still has a guess;
+and each fresh rim estimate is compared with that guess: a rim well below where the hands hold it
+means the bucket slipped (``drop_m``).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from az_manipulator.policies.bucket_perception import BucketView
+from az_manipulator.policies.chair_bucket_motion import HEIGHT_JOINT, to_robot, to_world
+
+
+class BucketTracker:
+    def __init__(self, smoothing: float, gate_m: float):
+        self.smoothing, self.gate_m = smoothing, gate_m
+        self.view: BucketView | None = None  # the belief (a BucketView with smoothed numbers)
+        self.last: BucketView | None = None  # this step's raw estimate
+        self.held = False
+        self._rel_xy: np.ndarray | None = None
+        self._rel_z = float("nan")
+        self.drop_m = 0.0  # held: how far the seen rim is below where the hands hold it
+        self.graspable_votes: list[bool] = []
+
+    @property
+    def seen(self) -> bool:
+        return self.view is not None
+
+    @property
+    def centre(self) -> np.ndarray | None:
+        return None if self.view is None else self.view.centre_xy
+
+    @property
+    def rim_z(self) -> float:
+        return float("nan") if self.view is None else self.view.rim_z
+
+    def graspable(self) -> bool:
+        """The majority verdict of the estimates seen so far (one glimpse can be wrong)."""
+        return bool(self.graspable_votes) and 2 * sum(self.graspable_votes) > len(self.graspable_votes)
+
+    def hold(self, q: np.ndarray) -> None:
+        self.held = True
+        if self.view is not None:
+            self._rel_xy = to_robot(q, self.view.centre_xy)
+            self._rel_z = self.view.rim_z - q[HEIGHT_JOINT]
+
+    def let_go(self) -> None:
+        self.held = False
+        self._rel_xy, self._rel_z, self.drop_m = None, float("nan"), 0.0
+
+    def update(self, view: BucketView, q: np.ndarray) -> None:
+        self.last = view if view.seen else None
+        if self.held and self._rel_xy is not None:
+            predicted = self._replace(self.view, to_world(q, self._rel_xy), self._rel_z + q[HEIGHT_JOINT])
+            if view.seen:
+                self.drop_m = float(predicted.rim_z - view.rim_z)
+                close = np.linalg.norm(view.centre_xy - predicted.centre_xy) < self.gate_m
+                if close and abs(self.drop_m) < self.gate_m:
+                    predicted = self._blend(predicted, view)
+                    self._rel_xy = to_robot(q, predicted.centre_xy)
+            self.view = predicted
+            return
+        if not view.seen:
+            return
+        self.graspable_votes.append(view.graspable)
+        if self.view is None or np.linalg.norm(view.centre_xy - self.view.centre_xy) > self.gate_m:
+            self.view = view  # first sight, or the bucket is somewhere else now (it fell, it was set down)
+        else:
+            self.view = self._blend(self.view, view)
+
+    def _blend(self, old: BucketView, new: BucketView) -> BucketView:
+        a = self.smoothing
+        mix = lambda x, y: y if not np.isfinite(x) else (x if not np.isfinite(y) else (1 - a) * x + a * y)  # noqa: E731
+        return BucketView(True, (1 - a) * old.centre_xy + a * new.centre_xy, mix(old.rim_z, new.rim_z),
+                          mix(old.inner_radius_m, new.inner_radius_m), mix(old.outer_radius_m, new.outer_radius_m),
+                          mix(old.thickness_m, new.thickness_m), new.graspable, mix(old.lip_bottom_m, new.lip_bottom_m),
+                          new.sector_angles, new.handle_clutter, new.n_points)
+
+    @staticmethod
+    def _replace(view: BucketView, centre_xy, rim_z) -> BucketView:
+        return BucketView(True, np.asarray(centre_xy, float), float(rim_z), view.inner_radius_m, view.outer_radius_m,
+                          view.thickness_m, view.graspable, view.lip_bottom_m, view.sector_angles, view.handle_clutter,
+                          view.n_points)

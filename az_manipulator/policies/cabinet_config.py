@@ -1,0 +1,133 @@
+"""Typed parameters of the cabinet policies; ``configs/OpenCabinet{Drawer,Door}_{paper,default}.yaml``
+are their one source (no defaults here, so a YAML key cannot silently fall back to code)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from az_manipulator.config import load_config
+
+VARIANTS = ("default", "paper")
+
+
+@dataclass
+class HandlePerception:
+    min_points: int  # merge handle points until this many ...
+    min_steps: int  # ... or this many steps with the handle in view, whichever comes first
+    voxel_m: float  # merged points are de-duplicated on this grid
+    max_points: int  # cap of the merged cloud (oldest dropped first)
+    face_radius_m: float  # link points within this y-z radius of the handle give the front face
+    round_ratio: float  # extent ratio below which a handle counts as round (a knob): both grasps
+    never_seen_steps: int  # give up looking for the handle after this many steps
+
+
+@dataclass
+class GraspParams:
+    style: str  # "hook": finger pads behind the bar/knob, pulling presses it on them (default);
+    # "pinch": pads on the part's middle, friction holds it (an antipodal grasp, the seed's)
+    hook_behind_m: float  # hook: TCP this far behind the part's rear (pads reach 9 mm palm-wards)
+    depth_m: float  # pinch: TCP this far behind the middle of the part it closes on
+    face_clearance_m: float  # either: the TCP stays this far in front of the door/drawer face
+    # (the fingertips reach 9.5 mm past the TCP)
+    pregrasp_m: float  # pre-grasp pose: this far back along the approach axis
+    along_step_m: float  # candidate grasp centres spaced this far along the handle
+    along_fraction: float  # ... within this fraction of the handle's half-length of its centre
+    max_opening_m: float  # widest object the fingers take (Panda: 0.08)
+    slab_m: float  # points within this distance of a candidate centre decide its width
+    cross_penalty_m: float  # score penalty (as if this far from the centroid) for closing along the long axis
+    knob_closing: str  # "horizontal" | "vertical": which way the fingers close on a knob first
+    max_candidates: int
+
+
+@dataclass
+class MotionParams:
+    pos_tol_m: float  # IK position tolerance of gripper targets
+    rot_tol_rad: float  # IK rotation tolerance
+    reached_pos_m: float  # a pose counts as reached within this TCP error ...
+    reached_rot_rad: float  # ... and this rotation error
+    grasp_pos_tol_m: float  # the grasp pose itself: IK position tolerance and "reached"
+    approach_speed_m_s: float  # pre-grasp -> grasp, along the approach axis
+    grasp_arm_only: bool  # pre-grasp -> grasp with base and height frozen
+    yaw_free: bool  # the IK may turn the base (else it keeps its start heading)
+    settled_speed_m_s: float  # the fingers close only once the TCP moves slower than this
+    close_steps: int  # steps the fingers get to close
+    release_steps: int  # steps the fingers get to open
+    min_hold_width_m: float  # pinch: finger opening above this after closing = something is held
+    backoff_m: float  # after releasing, the TCP retreats this far along -approach
+    cartesian_speed_m_s: float  # going round a door's edge: the TCP moves at most this fast ...
+    cartesian_turn_rad_s: float  # ... and turns at most this fast
+
+
+@dataclass
+class DrawerParams:
+    mode: str  # "base": drive the base back, arm frozen (paper) | "arm": TCP line target, whole-body IK
+    pull_speed_m_s: float  # how fast the pull target moves
+    lead_m: float  # the pull target stays at most this far ahead of the measured opening
+    min_open_m: float  # "open" needs at least this measured opening ...
+    stall_steps: int  # ... and the opening grown by less than stall_m over this many steps
+    stall_m: float
+    max_travel_m: float  # stop pulling after this much commanded travel (no drawer is deeper)
+    slip_check: bool  # fail the pull (-> next grasp) when the hand no longer takes the drawer along
+    slip_m: float  # ... i.e. the TCP travelled this much farther than the drawer front
+
+
+@dataclass
+class DoorParams:
+    mode: str  # "base": drive the base diagonally, arm frozen (paper) | "arc": gripper arc about the hinge
+    panel_thickness_m: float  # hinge line = this far behind the door's front face
+    goal_rad: float  # open to at least this angle (the largest range is 2.1 rad; success needs 90 %)
+    min_open_rad: float  # a stalled door counts as at its limit only beyond this angle
+    stall_steps: int
+    stall_rad: float
+    slip_m: float  # the hand went this much farther round (arc length) than the door: lost it
+    # grasp-and-open phase
+    pull_speed_rad_s: float  # arc: commanded angle rate; base mode: unused
+    lead_rad: float  # arc target at most this far ahead of the measured angle
+    pinch_speed_rad_s: float  # a pinched handle (fingers stopped on it, not a knob) holds by friction
+    pinch_lead_rad: float  # only (~6 N squeeze a finger): a slower, shorter lead, and the hand's
+    # orientation follows the door instead of leading it (twisting a plate pries the fingers open)
+    arc_yaw_free: bool  # the IK may turn the base while the hand swings round (a 110 deg arc needs it)
+    base_speed_m_s: float  # base mode: diagonal drive speed
+    diagonal_rad: float  # base mode: drive direction, this far from straight back (-x), away from the hinge
+    pull_until_rad: float  # base mode: switch to prying beyond this angle
+    max_pull_steps: int  # step budget of the grasp-and-open phase
+    # pry / push phase (after letting go)
+    push_min_rad: float  # the hand fits behind the door's free edge beyond this angle
+    push_inset_m: float  # push this far in from the free edge
+    push_offset_m: float  # TCP this far off the door's back face
+    push_out_m: float  # go round: first this far beyond the free edge (radially)
+    push_speed_rad_s: float
+    push_lead_rad: float
+    push_with_base: bool  # paper: the base drives, arm frozen; default: the hand follows an arc
+    max_push_steps: int
+
+
+@dataclass
+class TreeParams:
+    find_handle_steps: int  # budget: see the handle well enough
+    pregrasp_steps: int
+    grasp_steps: int
+    pull_steps: int  # drawer: budget of the pull
+    max_attempts: int  # grasp attempts in all (RetryWithNextGrasp)
+    retry_whole_task: bool  # after every attempt failed, start over (uses the whole episode)
+    release_at_end: bool  # once open, let go and back off (else keep holding, fingers closed)
+
+
+@dataclass
+class CabinetPolicyConfig:
+    variant: str
+    handle: HandlePerception
+    grasp: GraspParams
+    motion: MotionParams
+    tree: TreeParams
+    drawer: DrawerParams | None = None
+    door: DoorParams | None = None
+
+    @classmethod
+    def load(cls, task: str, variant: str = "default") -> "CabinetPolicyConfig":
+        if variant not in VARIANTS:
+            raise ValueError(f"cabinet policy variant must be one of {VARIANTS}, got {variant!r}")
+        cfg = load_config(cls, f"{task}_{variant}")
+        need = "drawer" if task == "OpenCabinetDrawer" else "door"
+        if getattr(cfg, need) is None:
+            raise ValueError(f"configs/{task}_{variant}.yaml lacks the {need!r} section")
+        return cfg

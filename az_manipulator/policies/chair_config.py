@@ -1,0 +1,137 @@
+"""Typed parameters of the PushChair policy; ``configs/PushChair_{paper,default}.yaml`` are their
+one source (no defaults here, so a YAML key cannot silently fall back to code)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from az_manipulator.config import load_config
+from az_manipulator.policies.chair_perception import ChairPerceptionParams
+
+VARIANTS = ("default", "paper")
+
+
+@dataclass
+class ChairBelief:
+    """How the per-step estimates become one chair position."""
+    sources: list  # estimators to use: "frame" (backrest PCA, from behind) and/or "seat" (from above)
+    smoothing: float  # new estimate weight in the running mean (1: take each step's as it is)
+    gate_m: float  # an estimate this far from the belief is an outlier (once the belief exists)
+    reset_after_misses: int  # ... unless this many in a row disagree: then the belief was wrong
+    seat_frame_agree_m: float  # chair free: a seat view this far from the PCA view is not the seat
+
+
+@dataclass
+class HugPosture:
+    """Both hands beside the chair, low: the chair between the arms, its back against the body."""
+    hand_forward_m: float  # TCP ahead of the base centre
+    hand_lateral_m: list  # TCP this far to each side; the narrowest of these whose sweep is clear of
+    # the chair is used (a chair turned to the robot is wider in its frame)
+    hand_height_m: float  # TCP above the floor (seat height: pushing low does not tip the chair)
+    body_height_m: float  # height actuator (the body column's top: it meets the chair's back)
+    approach: list  # TCP approach axis in the robot frame (forward: the fingers point ahead)
+    closing: list  # finger closing axis (vertical: the flat of the hand faces the chair)
+    pos_tol_m: float
+    rot_tol_rad: float
+    reached_rad: float  # arm joints within this of the posture ...
+    height_tol_m: float  # ... and the height actuator within this: reached
+
+
+@dataclass
+class GoBehind:
+    """Before the hug: stand on the chair's far side from the target, so it is pushed ahead of the
+    body, not dragged sideways by one hand (it slips out between the arms)."""
+    enabled: bool
+    max_angle_rad: float  # go round when the target lies more than this off the line robot -> chair
+    done_angle_rad: float  # ... until it lies within this
+    min_distance_m: float  # only when the chair is at least this far from the target (not to nudge)
+    radius_min_m: float  # circle the chair at least this far from its centre (start-pose arms clear it)
+    speed_m_s: float  # speed along the circle
+    step_rad: float  # the circle waypoint leads the robot's bearing by at most this
+
+
+@dataclass
+class Approach:
+    sweep_x_m: list  # the hands' sweep while the arms swing in (robot frame): x from, x to ...
+    sweep_margin_m: float  # ... |y| beyond the posture's hand_lateral minus this ...
+    sweep_z_max_m: float  # ... and below this height
+    sweep_clearance_m: float  # no posture's sweep clear and the chair this close: back away ...
+    back_off_speed_m_s: float  # ... at this speed
+    face_tol_rad: float  # facing the chair within this: ready to engage
+    free_turn_rate_rad_s: float  # base turn rate with nothing in the hands
+    engage_speed_m_s: float
+    engage_slow_gain_per_s: float  # speed = gain x gap to the chair's back, near it ...
+    engage_min_speed_m_s: float  # ... but not below this (contact must still be made)
+    engaged_rear_m: float  # caged when the chair's rear is this close ahead of the base centre
+    engaged_centre_m: float  # ... or its (seat-view) centre this close ahead
+    contact_steps: int  # ... or the base advanced over this many steps ...
+    contact_advance_m: float  # ... at least this far ...
+    contact_still_m: float  # ... while the chair kept its place ahead within this: pushing it
+    lost_m: float  # chair centre farther ahead than this while carrying: it was left behind
+    lost_sideways_m: float  # ... or this far to the side (it slipped out between the arms)
+    lost_unseen_steps: int  # ... or its seat out of view this many steps running
+
+
+@dataclass
+class Carry:
+    speed_m_s: float  # top speed of the base with the chair
+    slow_gain_per_s: float  # speed = gain x distance to go, near the target
+    min_speed_m_s: float
+    turn_to_target: bool  # turn the base so the chair goes ahead of it (else keep the heading)
+    turn_rate_rad_s: float  # base turn rate while the chair is held (a sweep of the hands)
+    turn_min_dist_m: float  # no turning within this of the target (its direction gets noisy)
+    sideways_slowdown: bool  # scale the speed down by how far the target lies off the heading
+    # (pushed sideways, the chair is held by one hand only; turning first keeps it between the arms)
+    min_speed_share: float  # ... but not below this share of the speed
+    keep_contact_gain: float  # per s: how hard the base keeps the chair at its engaged distance
+    stop_m: float  # chair centre this close to the target: stop carrying
+    max_tilt_rad: float  # perceived seat tilt above this ...
+    tilt_steps: int  # ... this many steps running: stop and back off (the chair tips)
+
+
+@dataclass
+class Settle:
+    release: bool  # let go and back off once there (else keep hugging and nudge in place)
+    back_off_m: float  # how far the base backs out of the hug
+    back_off_speed_m_s: float
+    back_off_slow_gain_per_s: float
+    backed_off_m: float  # within this of the back-off point: done
+    still_m: float  # chair estimate moving less than this per step ...
+    still_steps: int  # ... this many steps running: the chair is still
+    tolerance_m: float  # placed: chair centre within this of the target (the task's is 0.15)
+    max_nudges: int  # correction rounds after the first carry
+
+
+@dataclass
+class TreeBudgets:
+    see_steps: int
+    go_behind_steps: int
+    hug_steps: int
+    engage_steps: int
+    carry_steps: int
+    settle_steps: int
+
+
+@dataclass
+class Control:
+    yaw_kp: float | None  # base-rotation PID gains; None keeps configs/control_default.yaml's
+    yaw_ki: float | None
+
+
+@dataclass
+class PushChairConfig:
+    variant: str
+    perception: ChairPerceptionParams
+    belief: ChairBelief
+    go_behind: GoBehind
+    hug: HugPosture
+    approach: Approach
+    carry: Carry
+    settle: Settle
+    budgets: TreeBudgets
+    control: Control
+
+    @classmethod
+    def load(cls, variant: str = "default") -> "PushChairConfig":
+        if variant not in VARIANTS:
+            raise ValueError(f"PushChair policy variant must be one of {VARIANTS}, got {variant!r}")
+        return load_config(cls, f"PushChair_{variant}")

@@ -1,0 +1,154 @@
+"""PushChair: hug the chair from behind, carry it to the target, let it come to rest there.
+
+    point cloud -> chair estimates (backrest PCA from behind, seat from above) -> belief
+      -> tree -> joint targets (hug posture by dual-arm IK once, base by velocity targets) -> PID
+
+The tree reads like the paper's diagram, with conditions instead of step counters:
+
+    PushChair
+      SeeChair                              wait until the chair is perceived
+      PlaceChair (re-checked every step)
+        Placed?  -> HoldPlaced              within tolerance and at rest: keep still (success
+                                            needs the chair static for 10 steps)
+        Attempt (at most 1 + max_nudges)
+          MoveChair: (holding it already, or GoBehind -> HugPosture -> Engage -> HoldChair)
+                     -> Carry [-> BackOff]
+          or, when a step of it failed: BackOff, then the next attempt
+        GaveUp -> hold still
+
+Variants are configs (``configs/PushChair_{paper,default}.yaml``):
+- paper: the seed's method. The chair centre is the PCA/bounding-box estimate alone, the base
+  keeps its heading while it drives the hugged chair to the target, and it "nudges" by further
+  carry rounds while still hugging. The paper's PID gains.
+- default: the seat seen from above gives the centre while the chair is hugged (the backrest is
+  out of view then), the base turns so the chair goes ahead of it, the policy watches the seat's
+  tilt, and once there it lets go and backs off, so the chair is left static, then re-checks.
+
+The target position (the origin) is a fact of the task; the chair is perceived. Nothing here
+imports the simulator.
+"""
+from __future__ import annotations
+
+import numpy as np
+import py_trees
+
+from az_manipulator.behavior.leaves import Condition
+from az_manipulator.policies.base import Policy
+from az_manipulator.policies.chair_bucket_leaves import Do
+from az_manipulator.policies.chair_bucket_motion import HandPose, PostureSolver, control_config, mirrored, to_robot
+from az_manipulator.policies.chair_config import PushChairConfig
+from az_manipulator.policies.chair_motions import ChairMotions
+from az_manipulator.policies.chair_perception import chair_cluster, frame_estimate, object_points, seat_estimate
+from az_manipulator.policies.chair_tracking import ChairTracker
+from az_manipulator.control.joint_controller import JointController
+
+Sequence = py_trees.composites.Sequence
+Selector = py_trees.composites.Selector
+FINGER_POSITIONS_IN_ARMS = (7, 8, 16, 17)  # finger joints within the action-order arm slice 4:22
+
+
+def load_chair_config(config) -> PushChairConfig:
+    if isinstance(config, PushChairConfig):
+        return config
+    return PushChairConfig.load(config or "default")
+
+
+class PushChairPolicy(Policy):
+    def __init__(self, env_name: str = "PushChair-v0", config=None):
+        self.cfg = load_chair_config(config)
+        self.motions = ChairMotions(self)
+        self.tracker = ChairTracker(self.cfg.belief, self.cfg.settle.still_steps)
+        super().__init__(env_name, self.cfg)
+        if self.task != "PushChair":
+            raise ValueError(f"PushChairPolicy drives PushChair, not {env_name!r}")
+        self.controller = JointController(self.arms, control_config(self.cfg.control.yaw_kp, self.cfg.control.yaw_ki))
+        self.arm_joint_mask = np.ones(18, bool)
+        self.arm_joint_mask[list(FINGER_POSITIONS_IN_ARMS)] = False
+        self.hug_postures = self._solve_hug_postures()
+        self.hug_arms: np.ndarray | None = None  # the posture of the current hug (see ChairMotions)
+
+    def _solve_hug_postures(self) -> dict[float, np.ndarray]:
+        """Arm joints of the hug posture for each hand spacing the config offers (IK once each)."""
+        h, solver, out = self.cfg.hug, PostureSolver(self.kinematics), {}
+        for lateral in h.hand_lateral_m:
+            right = HandPose((h.hand_forward_m, -lateral, h.hand_height_m), tuple(h.approach), tuple(h.closing))
+            arms = solver.solve({"right": right, "left": mirrored(right)}, h.body_height_m, h.pos_tol_m, h.rot_tol_rad)
+            if arms is not None:
+                out[float(lateral)] = arms
+        return out
+
+    def reset(self) -> None:
+        self.tracker = ChairTracker(self.cfg.belief, self.cfg.settle.still_steps)
+        self.hug_arms = None
+        super().reset()
+
+    # ------------------------------------------------------------------ perception
+    def perceive(self, obs: dict, q: np.ndarray) -> None:
+        p = self.cfg.perception
+        points = chair_cluster(object_points(obs, q[:2], p), p)
+        views = {}
+        if "frame" in self.cfg.belief.sources:
+            views["frame"] = frame_estimate(points, q)
+        if "seat" in self.cfg.belief.sources:
+            views["seat"] = seat_estimate(points, q, p)
+        self.tracker.update(views, q)
+        seen = [v for v in views.values() if v.seen]
+        seat = views.get("seat")
+        seat_ahead = np.nan
+        if seat is not None and seat.seen and self.tracker.seen and \
+                np.linalg.norm(seat.centre_xy - self.tracker.centre) <= self.cfg.belief.seat_frame_agree_m:
+            seat_ahead = float(to_robot(q, seat.centre_xy)[0])  # a seat where the chair is believed to be
+        self.board.update(q=q, chair_points=len(points), chair_half_width_m=self._half_width_in_sweep(points, q),
+                          seat_ahead_m=seat_ahead,
+                          chair_nearest_m=min((v.nearest_m for v in seen), default=np.inf),
+                          chair_rear_ahead_m=min((v.rear_ahead_m for v in seen), default=np.nan),
+                          chair_centre=self.tracker.centre)
+
+    def _half_width_in_sweep(self, points: np.ndarray, q: np.ndarray) -> float:
+        """How far to the side (robot frame) the chair reaches where the hands swing in: the hug
+        posture's hands must end outside this."""
+        a = self.cfg.approach
+        if len(points) == 0:
+            return 0.0
+        rel = to_robot(q, points)
+        near = (rel[:, 0] > a.sweep_x_m[0]) & (rel[:, 0] < a.sweep_x_m[1]) & (rel[:, 2] < a.sweep_z_max_m)
+        return float(np.max(np.abs(rel[near, 1]))) if np.any(near) else 0.0
+
+    # ------------------------------------------------------------------ tree
+    def build_tree(self, board):
+        mo, s = self.motions, self.cfg.settle
+        take_hold = Sequence("TakeHold", memory=True, children=[
+            Do("HandsOn", mo.hands_on), mo.go_behind(), mo.hug_posture(), mo.engage(), Do("HoldChair", mo.take_hold)])
+        hugged = Selector("Hugged", memory=True, children=[Condition("HoldingChair", lambda: self.tracker.held),
+                                                           take_hold])
+        steps = [hugged, mo.carry()]  # paper: a further round while still hugging is its "nudge"
+        if s.release:
+            steps.append(mo.back_off())
+        move_or_back_off = Selector("MoveOrBackOff", memory=True, children=[
+            Sequence("MoveChair", memory=True, children=steps),
+            Sequence("AfterFailure", memory=True, children=[
+                mo.back_off("BackOffAfterFailure"), Condition("TryAgain", lambda: False)])])
+        attempt = Sequence("Attempt", memory=True, children=[
+            Condition("AttemptsLeft", mo.attempts_left), Do("CountAttempt", mo.count_attempt), move_or_back_off])
+        placed = Sequence("Placed", memory=True, children=[Condition("ChairPlaced", mo.placed),
+                                                           mo.hold_still("HoldPlaced")])
+        place = Selector("PlaceChair", memory=False, children=[placed, attempt, mo.hold_still("GaveUp")])
+        return Sequence("PushChair", memory=True, children=[mo.see_chair(), place])
+
+    # ------------------------------------------------------------------ reporting
+    def act(self, obs: dict) -> np.ndarray:
+        action = super().act(obs)
+        self.failure_reason = self._why()
+        return action
+
+    def _why(self) -> str | None:
+        """What an episode ending now failed on: the active leaf, and the last failure if any."""
+        tip = self.runner.root.tip()
+        active = f"{tip.name}: {tip.feedback_message}" if tip is not None and tip.feedback_message else \
+            (tip.name if tip is not None else None)
+        last = self.runner.last_failure_message
+        if tip is not None and tip.name == "HoldPlaced":
+            return None if last is None else f"placed (earlier: {last})"
+        if last is None:
+            return f"in {active}"
+        return last if tip is not None and tip.name == self.runner.last_failure else f"in {active} after {last}"

@@ -1,0 +1,77 @@
+# OpenCabinetDoor, our best variant (az_manipulator/policies/open_cabinet.py).
+# Hook the handle, then lead the hand round the estimated hinge a little ahead of the door each
+# step (the whole-body IK moves the base along); if the handle is lost with the door ajar, go
+# round its free edge and push its back face along the arc; retry with the next grasp; hold
+# still once the door is open or has stopped at its limit.
+variant: default
+handle:                       # merging the target handle's points (the first frames are sparse)
+  min_points: 50              # the seed: at least 50 points ...
+  min_steps: 10               # ... or 10 steps in view, whichever comes first
+  voxel_m: 0.002
+  max_points: 3000
+  face_radius_m: 0.12         # front face = link points within this y-z radius of the handle
+  round_ratio: 1.6            # extents closer than this ratio: a knob, both grasp directions equal
+  never_seen_steps: 60
+grasp:
+  style: hook                # pads behind the bar or knob: pulling presses it onto them (a pinch holds
+                             # only friction: the finger drives squeeze ~6 N on a 12 mm bar)
+  hook_behind_m: 0.015       # hook: pads (TCP -9 mm .. +9.5 mm) start 6 mm behind the part (its depth is seen short)
+  depth_m: 0.002              # pinch only: TCP (the pads' middle) this far behind the part's middle
+  face_clearance_m: 0.012     # fingertips reach ~9.5 mm past the TCP: keep them off the front
+  pregrasp_m: 0.10
+  along_step_m: 0.025
+  along_fraction: 0.6
+  max_opening_m: 0.07         # Panda opens 0.08; leave room for the estimate's noise
+  slab_m: 0.01
+  cross_penalty_m: 0.15
+  knob_closing: horizontal    # a knob on a door: fingers either side of the post, across the swing (a sideways slip is blocked)
+  max_candidates: 8
+motion:
+  pos_tol_m: 0.01
+  rot_tol_rad: 0.05
+  reached_pos_m: 0.015
+  reached_rot_rad: 0.1
+  grasp_pos_tol_m: 0.004      # the grasp pose: IK tolerance and "reached" (a knob post is 8-14 mm thick)
+  approach_speed_m_s: 0.2
+  grasp_arm_only: true        # base and height overshoot; the last 10 cm are the arm's
+  yaw_free: false             # the yaw PID is slow and overshoots: keep the start heading (faces the cabinet +-9 deg)
+  settled_speed_m_s: 0.05
+  close_steps: 6
+  release_steps: 4
+  min_hold_width_m: 0.004     # the thinnest handle part is ~8 mm; an empty grip closes to 0
+  backoff_m: 0.10
+  cartesian_speed_m_s: 0.3    # going round a door's edge: small IK steps, so the arm sweeps the path
+  cartesian_turn_rad_s: 1.5
+tree:
+  find_handle_steps: 20
+  pregrasp_steps: 70
+  grasp_steps: 25
+  pull_steps: 90              # (drawer only)
+  max_attempts: 3
+  retry_whole_task: true
+  release_at_end: true
+door:
+  mode: arc                   # the hand follows an arc about the hinge, whole-body IK
+  panel_thickness_m: 0.02     # hinge line this far behind the door's front face (panels: 15-25 mm)
+  goal_rad: 1.95              # the widest doors open 2.1 rad; success needs 90 % of the range
+  min_open_rad: 1.45          # a door that stops beyond this is at its limit (the narrowest: pi/2)
+  stall_steps: 5
+  stall_rad: 0.02
+  slip_m: 0.06                # hand 6 cm farther round than the door: the handle is lost
+  pull_speed_rad_s: 0.8       # commanded angle rate (arc) ...
+  lead_rad: 0.10              # ... never more than this ahead of the hand
+  pinch_speed_rad_s: 0.4
+  pinch_lead_rad: 0.04
+  arc_yaw_free: true
+  base_speed_m_s: 0.25        # (base mode only)
+  diagonal_rad: 0.785         # (base mode only)
+  pull_until_rad: 0.6         # (base mode only)
+  max_pull_steps: 130
+  push_min_rad: 0.45          # ~26 deg: the hand fits between the door and the cabinet front
+  push_inset_m: 0.06
+  push_offset_m: 0.035
+  push_out_m: 0.10
+  push_speed_rad_s: 0.8
+  push_lead_rad: 0.10
+  push_with_base: false
+  max_push_steps: 120

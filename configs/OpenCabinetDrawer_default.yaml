@@ -1,0 +1,61 @@
+# OpenCabinetDrawer, our best variant (az_manipulator/policies/open_cabinet.py).
+# Pull along a line target with the whole body (IK moves base and arm), re-grasp with the next
+# candidate when the handle slips, retry the whole task when every attempt failed, let go and
+# hold still once the drawer has stopped at its limit.
+variant: default
+handle:                       # merging the target handle's points (the first frames are sparse)
+  min_points: 50              # the seed: at least 50 points ...
+  min_steps: 10               # ... or 10 steps in view, whichever comes first
+  voxel_m: 0.002
+  max_points: 3000
+  face_radius_m: 0.12         # front face = link points within this y-z radius of the handle
+  round_ratio: 1.6            # extents closer than this ratio: a knob, both grasp directions equal
+  never_seen_steps: 60
+grasp:
+  style: hook                # pads behind the bar or knob: pulling presses it onto them (a pinch holds
+                             # only friction: the finger drives squeeze ~6 N on a 12 mm bar)
+  hook_behind_m: 0.015       # hook: pads (TCP -9 mm .. +9.5 mm) start 6 mm behind the part (its depth is seen short)
+  depth_m: 0.002              # pinch only: TCP (the pads' middle) this far behind the part's middle
+  face_clearance_m: 0.012     # fingertips reach ~9.5 mm past the TCP: keep them off the front
+  pregrasp_m: 0.10
+  along_step_m: 0.025
+  along_fraction: 0.6
+  max_opening_m: 0.07         # Panda opens 0.08; leave room for the estimate's noise
+  slab_m: 0.01
+  cross_penalty_m: 0.15
+  knob_closing: vertical      # a knob on a drawer: fingers above and below (the start wrist roll)
+  max_candidates: 8
+motion:
+  pos_tol_m: 0.01
+  rot_tol_rad: 0.05
+  reached_pos_m: 0.015
+  reached_rot_rad: 0.1
+  grasp_pos_tol_m: 0.004      # the grasp pose: IK tolerance and "reached" (a knob post is 8-14 mm thick)
+  approach_speed_m_s: 0.2
+  grasp_arm_only: true        # base and height overshoot; the last 10 cm are the arm's
+  yaw_free: false             # the yaw PID is slow and overshoots: keep the start heading (faces the cabinet +-9 deg)
+  settled_speed_m_s: 0.05
+  close_steps: 6
+  release_steps: 4
+  min_hold_width_m: 0.004     # the thinnest handle part is ~8 mm; an empty grip closes to 0
+  backoff_m: 0.10
+  cartesian_speed_m_s: 0.3    # going round a door's edge: small IK steps, so the arm sweeps the path
+  cartesian_turn_rad_s: 1.5
+tree:
+  find_handle_steps: 20
+  pregrasp_steps: 70
+  grasp_steps: 25
+  pull_steps: 90
+  max_attempts: 3
+  retry_whole_task: true
+  release_at_end: true
+drawer:
+  mode: arm                   # TCP line target, whole-body IK
+  pull_speed_m_s: 0.25
+  lead_m: 0.03
+  min_open_m: 0.08            # the shortest drawer travel of the task is ~0.11 m
+  stall_steps: 4
+  stall_m: 0.008
+  max_travel_m: 0.7
+  slip_check: true
+  slip_m: 0.04                # hand 4 cm farther back than the drawer front: the handle is lost

@@ -1,0 +1,117 @@
+"""Run the PushChair or MoveBucket policy on a few levels and print what happened in each episode.
+
+    python scripts/run_dual_arm_policy.py --env PushChair-v0 --split test --levels 0-9
+    python scripts/run_dual_arm_policy.py --env MoveBucket-v0 --levels 3,7 --config paper \
+        --camera-size 200x80 --trace
+
+Per episode: success, steps, the task's final info (distance to the target, tilt, ball in the
+bucket, ...), the behavior tree's active path, the failure reason, and act() latency (p50/p99,
+IK included; the simulator's own step time is not counted). For our own iteration only; the
+evaluator (az_manipulator/evaluation) gives the official numbers. The camera size defaults to the
+task's 400x160; smaller images change what the policy sees, so report the size with any number.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import az_manipulator  # noqa: F401  (registers the tasks)
+
+POLICIES = {"PushChair-v0": "az_manipulator.policies.push_chair:PushChairPolicy",
+            "MoveBucket-v0": "az_manipulator.policies.move_bucket:MoveBucketPolicy"}
+SCALAR_INFO = ("dist_to_target", "tilt")
+FLAG_INFO = ("chair_close_to_target", "chair_standing", "chair_static", "ball_in_bucket", "bucket_close_to_target",
+             "bucket_standing", "bucket_static")
+
+
+def policy_class(env_name: str):
+    module, name = POLICIES[env_name].split(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def parse_levels(text: str) -> list[int]:
+    out = []
+    for part in text.split(","):
+        if "-" in part:
+            a, b = part.split("-")
+            out += list(range(int(a), int(b) + 1))
+        elif part:
+            out.append(int(part))
+    return out
+
+
+def _value(v):
+    return v.item() if hasattr(v, "item") else v
+
+
+def run_episode(env, policy, level: int, trace: bool) -> dict:
+    obs, info = env.reset(seed=level)
+    policy.reset()
+    latencies, steps, state = [], 0, None
+    terminated = truncated = False
+    while not (terminated or truncated):
+        t0 = time.perf_counter()
+        action = policy.act(obs)
+        latencies.append(time.perf_counter() - t0)
+        obs, _, terminated, truncated, info = env.step(action)
+        steps += 1
+        if trace and policy.behavior_state != state:
+            state = policy.behavior_state
+            dist = float(_value(info.get("dist_to_target", np.nan)))
+            print(f"    step {steps:3d} dist {dist:.3f}  {state}", flush=True)
+    ms = np.array(latencies) * 1000
+    result = dict(level=level, model=getattr(env.unwrapped, "model_id", None), success=bool(_value(info["success"])),
+                  steps=steps, state=policy.behavior_state, failure=policy.failure_reason,
+                  p50_ms=float(np.percentile(ms, 50)), p99_ms=float(np.percentile(ms, 99)), max_ms=float(ms.max()))
+    for k in SCALAR_INFO:
+        if k in info:
+            result[k] = round(float(_value(info[k])), 4)
+    for k in FLAG_INFO:
+        if k in info:
+            result[k] = bool(_value(info[k]))
+    return result
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--env", default="PushChair-v0", choices=sorted(POLICIES))
+    ap.add_argument("--config", default="default", help="policy variant: default | paper")
+    ap.add_argument("--levels", default="0-4", help="e.g. 0-9 or 3,7")
+    ap.add_argument("--split", default="test", choices=("train", "test"))
+    ap.add_argument("--camera-size", default=None, help="WxH, e.g. 200x80 for quick runs (default: 400x160)")
+    ap.add_argument("--trace", action="store_true", help="print each change of the tree's active path")
+    ap.add_argument("--json", default=None, help="also write the per-episode results to this file")
+    args = ap.parse_args()
+
+    kwargs = {"split": args.split}
+    if args.camera_size:
+        kwargs["camera_size"] = tuple(int(v) for v in args.camera_size.lower().split("x"))
+    env = gym.make(args.env, **kwargs)
+    policy = policy_class(args.env)(args.env, config=args.config)
+    results = []
+    for level in parse_levels(args.levels):
+        r = run_episode(env, policy, level, args.trace)
+        results.append(r)
+        infos = " ".join(f"{k} {r[k]}" for k in SCALAR_INFO + FLAG_INFO if k in r)
+        print(f"level {level:3d} {r['model']}: success {r['success']} steps {r['steps']} {infos} "
+              f"act p50 {r['p50_ms']:.1f} ms p99 {r['p99_ms']:.1f} ms max {r['max_ms']:.1f} ms\n"
+              f"    state: {r['state']}\n    failure: {r['failure']}", flush=True)
+    env.close()
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(results, f, indent=1)
+    n = len(results)
+    rate = np.mean([r["success"] for r in results]) if n else float("nan")
+    all_ms = [r["p50_ms"] for r in results]
+    print(f"success_rate: {rate:.3f} ({sum(r['success'] for r in results)}/{n}) env {args.env} split {args.split} "
+          f"config {args.config} camera {args.camera_size or '400x160'}; act p50 median {np.median(all_ms):.1f} ms, "
+          f"p99 max {max(r['p99_ms'] for r in results):.1f} ms")
+
+
+if __name__ == "__main__":
+    main()

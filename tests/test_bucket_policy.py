@@ -1,0 +1,156 @@
+"""The MoveBucket policy on synthetic and recorded observations (no simulator), plus one short
+sim check."""
+import numpy as np
+import py_trees
+import pytest
+
+from az_manipulator.obs_format import ObservationError, agent_layout
+from az_manipulator.perception.fixtures import fixture_paths, load_fixture
+from az_manipulator.policies.bucket_config import MoveBucketConfig
+from az_manipulator.policies.bucket_perception import BucketView, bucket_view
+from az_manipulator.policies.bucket_tracking import BucketTracker
+from az_manipulator.policies.move_bucket import MoveBucketPolicy
+
+ENV = "MoveBucket-v0"
+START_Q = np.r_[0.5, np.tile(np.r_[[0, 0, 0, -1.5, 0, 3, 0.78], 0.02, 0.02], 2)]  # height, both arms
+
+
+def agent_vector(base=(-1.1, -0.96, 1.33), height=0.5) -> np.ndarray:
+    lay = agent_layout("dual")
+    agent = np.zeros(lay["_size"].stop, np.float32)
+    agent[lay["base_xy"]] = base[:2]
+    agent[lay["base_yaw"]] = base[2]
+    q = START_Q.copy()
+    q[0] = height
+    agent[lay["other_qpos"]] = q
+    return agent
+
+
+def cloud(points: np.ndarray) -> dict:
+    xyz = np.asarray(points, np.float32).reshape(-1, 3)
+    return {"xyz": xyz, "rgb": np.zeros_like(xyz), "seg": np.zeros((len(xyz), 1), bool)}
+
+
+def ring(centre, inner, outer, z, step=0.004) -> np.ndarray:
+    """A rim's top face: an annulus at height ``z``."""
+    r, t = np.meshgrid(np.arange(inner, outer, step), np.arange(0, 2 * np.pi, step / outer))
+    return np.column_stack([centre[0] + (r * np.cos(t)).ravel(), centre[1] + (r * np.sin(t)).ravel(),
+                            np.full(r.size, z)])
+
+
+def wall(centre, radius, z_lo, z_hi, step=0.006) -> np.ndarray:
+    z, t = np.meshgrid(np.arange(z_lo, z_hi, step), np.arange(0, 2 * np.pi, step / radius))
+    return np.column_stack([centre[0] + radius * np.cos(t).ravel(), centre[1] + radius * np.sin(t).ravel(), z.ravel()])
+
+
+@pytest.fixture(scope="module")
+def policy():
+    return MoveBucketPolicy(ENV)
+
+
+@pytest.mark.parametrize("variant", ["default", "paper"])
+def test_trees_build_with_both_branches(variant):
+    p = MoveBucketPolicy(ENV, config=variant)
+    names = {n.name for n in p.runner.root.iterate()}
+    assert {"SeeBucket", "GraspRim", "HugBody", "Carry", "SetDown", "LetGo", "BackOff", "HoldDelivered"} <= names
+    assert {"PlanGrasp", "PlanHug", "LetGoAfterFailure"} <= names
+    assert "MoveBucket" in py_trees.display.ascii_tree(p.runner.root)
+
+
+def test_variants_differ_where_they_should():
+    d, p = MoveBucketConfig.load("default"), MoveBucketConfig.load("paper")
+    assert not d.decision.grasp_thin_rims and p.decision.grasp_thin_rims
+    assert d.done.max_attempts > p.done.max_attempts == 1
+    assert p.control.yaw_kp is None
+
+
+@pytest.mark.parametrize("points", [np.zeros((0, 3)), np.full((400, 3), np.nan), np.full((40, 3), -np.inf)])
+def test_empty_or_invalid_clouds_never_raise(policy, points):
+    policy.reset()
+    obs = {"agent": agent_vector(), "pointcloud": cloud(points)}
+    for _ in range(3):
+        action = policy.act(obs)
+        assert action.shape == (22,) and np.all(np.isfinite(action)) and np.all(np.abs(action) <= 1)
+    assert "SeeBucket" in policy.behavior_state and policy.failure_reason
+
+
+def test_rgbd_observation_raises_at_first_call():
+    p = MoveBucketPolicy(ENV)
+    with pytest.raises(ObservationError):
+        p.act({"agent": agent_vector(), "image": {"rgb": np.zeros((160, 400, 3))}})
+
+
+def test_rim_lip_and_handle_clutter_from_a_synthetic_bucket():
+    """A thick lip (outer face 9 cm tall) and a wire lying over the rim on one side: the lip's
+    underside is found on its outer face, and the wire's side is the cluttered one."""
+    p = MoveBucketConfig.load().perception
+    c, inner, outer, top = np.array([0.5, -0.2]), 0.10, 0.19, 0.28
+    pts = np.concatenate([ring(c, inner, outer, top), wall(c, outer, top - 0.09, top),
+                          wall(c, inner + 0.01, 0.13, top)])
+    t = np.linspace(np.pi / 2, 3 * np.pi / 2, 80)  # wire over the -x half, just inside the rim, at rim height
+    wire = np.column_stack([c[0] + 0.09 * np.cos(t), c[1] + 0.09 * np.sin(t), np.full(len(t), top + 0.005)])
+    v = bucket_view(np.concatenate([pts, wire]), p)
+    assert v.seen and not v.graspable
+    assert np.linalg.norm(v.centre_xy - c) < 0.01 and abs(v.rim_z - top) < 0.005
+    assert abs(v.lip_bottom_m - (top - 0.09)) < 0.01
+    wire_side, free_side = np.cos(v.sector_angles) < -0.5, np.cos(v.sector_angles) > 0.5
+    assert v.handle_clutter[wire_side].sum() > 30 and v.handle_clutter[free_side].sum() == 0
+
+
+def test_tracker_follows_a_held_bucket_and_sees_a_slip():
+    t = BucketTracker(smoothing=0.5, gate_m=0.1)
+    q = np.r_[0.0, 0.0, 0.0, 0.3, np.zeros(18)]
+    view = lambda xy, z: BucketView(True, np.asarray(xy, float), z, 0.15, 0.17, 0.02, True, z - 0.02)  # noqa: E731
+    t.update(view([0.58, 0.0], 0.3), q)
+    t.hold(q)
+    q2 = q.copy()
+    q2[0], q2[3] = 0.2, 0.5  # drove 0.2 m forward and lifted 0.2 m
+    t.update(BucketView(False), q2)
+    assert np.allclose(t.centre, [0.78, 0.0]) and abs(t.rim_z - 0.5) < 1e-9
+    t.update(view([0.78, 0.0], 0.38), q2)  # the rim is seen 12 cm below the hands
+    assert t.drop_m > 0.1
+
+
+def test_majority_vote_on_the_rim_decides_the_branch():
+    t = BucketTracker(0.5, 0.1)
+    q = np.r_[0.0, 0.0, 0.0, 0.3, np.zeros(18)]
+    for graspable in (True, False, True):
+        t.update(BucketView(True, np.array([0.6, 0.0]), 0.3, 0.15, 0.17, 0.02, graspable), q)
+    assert t.graspable()
+
+
+@pytest.mark.parametrize("path", fixture_paths("MoveBucket", "test")[:4], ids=lambda p: p.name[:36])
+def test_recorded_start_frames_give_the_rim_and_a_hug_plan(policy, path):
+    fx = load_fixture(path)
+    policy.reset()
+    frame = fx.frames[0]
+    action = policy.act(frame.obs)
+    assert policy.tracker.seen
+    assert np.linalg.norm(policy.tracker.centre - frame.truth["rim_centre"][:2]) < 0.02
+    assert abs(policy.tracker.rim_z - float(frame.truth["rim_height"])) < 0.01
+    assert policy.tracker.graspable() == bool(frame.truth["graspable"])
+    assert "ReachPreHug" in policy.behavior_state, policy.failure_reason  # planned, on its way
+    assert np.all(np.abs(action) <= 1)
+
+
+@pytest.mark.sim
+def test_bucket_is_lifted_in_the_simulator():
+    gym = pytest.importorskip("gymnasium")
+    import az_manipulator  # noqa: F401  (registers the tasks)
+
+    env = gym.make(ENV, split="test", camera_size=(200, 80))
+    try:
+        obs, info = env.reset(seed=0)
+        u = env.unwrapped
+        start_z = float(u.bucket_pose().p[2])
+        p = MoveBucketPolicy(ENV)
+        lifted = False
+        for _ in range(60):
+            obs, _, term, trunc, info = env.step(p.act(obs))
+            lifted = lifted or float(u.bucket_pose().p[2]) > start_z + 0.12
+            if lifted or term or trunc:
+                break
+        assert lifted, p.failure_reason
+        assert bool(info["ball_in_bucket"])
+    finally:
+        env.close()
