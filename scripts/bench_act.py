@@ -20,7 +20,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from run_cabinet_policy import POLICIES, parse_levels, work_around_contact_bit  # noqa: E402
+from run_cabinet_policy import POLICIES, parse_levels  # noqa: E402
 
 TARGET_P50_MS, TARGET_P99_MS = 10.0, 60.0
 
@@ -35,9 +35,6 @@ def main() -> None:
     args = ap.parse_args()
     if args.core is not None:
         os.sched_setaffinity(0, {args.core})
-    note = work_around_contact_bit()
-    if note:
-        print(f"# WARNING: {note}", flush=True)
 
     import gymnasium as gym
 

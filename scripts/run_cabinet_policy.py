@@ -19,20 +19,6 @@ from az_manipulator.policies.open_cabinet import OpenCabinetDoorPolicy, OpenCabi
 POLICIES = {"OpenCabinetDrawer-v0": OpenCabinetDrawerPolicy, "OpenCabinetDoor-v0": OpenCabinetDoorPolicy}
 
 
-def work_around_contact_bit() -> str | None:
-    """WORKAROUND, this script only: the cabinet builder marks its links with collision-group-2
-    bit 29, which ManiSkill's ``disable_self_collisions`` also puts on every robot link, and
-    SAPIEN skips contacts between shapes sharing a bit: the gripper would pass through every
-    handle. Until ``az_manipulator/sim/objects/builder.py`` moves off bit 29, use another bit
-    here (the bit only has to be common to the cabinet's own links)."""
-    from az_manipulator.sim.objects import builder
-
-    if builder.SELF_COLLISION_BIT != 29:
-        return None
-    builder.SELF_COLLISION_BIT = 27
-    return "builder.SELF_COLLISION_BIT 29 -> 27 (robot-cabinet contacts were filtered out)"
-
-
 def parse_levels(text: str) -> list[int]:
     out = []
     for part in text.split(","):
@@ -72,12 +58,7 @@ def main() -> None:
     ap.add_argument("--split", default="test")
     ap.add_argument("--camera", default=None, help="WxH, e.g. 200x80 for quick runs (targets: full 400x160)")
     ap.add_argument("--trace", action="store_true", help="print each change of the tree's active path")
-    ap.add_argument("--no-contact-fix", action="store_true", help="do not patch the cabinet's collision bit")
     args = ap.parse_args()
-    if not args.no_contact_fix:
-        note = work_around_contact_bit()
-        if note:
-            print(f"WARNING: {note}", flush=True)
 
     kwargs = {"split": args.split}
     if args.camera:

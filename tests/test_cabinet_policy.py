@@ -151,15 +151,10 @@ def test_hinge_is_on_the_edge_away_from_the_handle():
 
 
 @pytest.mark.sim
-def test_drawer_policy_opens_a_test_drawer(monkeypatch):
+def test_drawer_policy_opens_a_test_drawer():
     gym = pytest.importorskip("gymnasium")
     import az_manipulator  # noqa: F401  (registers the tasks)
-    from az_manipulator.sim.objects import builder
 
-    if builder.SELF_COLLISION_BIT == 29:
-        # WORKAROUND until the builder moves off bit 29, which ManiSkill puts on every robot link
-        # (SAPIEN then skips all robot-cabinet contacts): see scripts/run_cabinet_policy.py.
-        monkeypatch.setattr(builder, "SELF_COLLISION_BIT", 27)
     env = gym.make(DRAWER, split="test", camera_size=(200, 80))
     try:
         p = OpenCabinetDrawerPolicy(DRAWER)
