@@ -35,8 +35,8 @@ go_behind:
   done_angle_rad: 0.3
   min_distance_m: 0.3
   radius_min_m: 0.95           # start-pose hands reach 0.76 m ahead, 0.8 m to the side: clear of the chair
-  speed_m_s: 0.4
-  step_rad: 0.25
+  speed_m_s: 0.5               # the base's top speed: going round costs time
+  step_rad: 0.3
 hug:
   hand_forward_m: 0.6
   hand_lateral_m: [0.42, 0.48, 0.54]  # chairs are up to ~0.68 m wide at seat height (armrest posts)
@@ -64,12 +64,13 @@ approach:
   contact_steps: 5
   contact_advance_m: 0.04
   contact_still_m: 0.015
+  contact_max_rear_m: 0.4
   lost_m: 0.95
   lost_sideways_m: 0.4          # the hands are 0.42-0.54 m out
   lost_unseen_steps: 8
 carry:
   speed_m_s: 0.3
-  slow_gain_per_s: 1.0
+  slow_gain_per_s: 1.3
   min_speed_m_s: 0.02
   turn_to_target: true
   turn_rate_rad_s: 0.3

@@ -65,6 +65,7 @@ approach:
   contact_steps: 5
   contact_advance_m: 0.04
   contact_still_m: 0.015
+  contact_max_rear_m: 0.4
   lost_m: 10.0                 # no "lost the chair" check
   lost_sideways_m: 10.0
   lost_unseen_steps: 1000000

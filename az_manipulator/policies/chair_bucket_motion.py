@@ -21,6 +21,15 @@ from az_manipulator.planning.ik import GripperTarget, RobotKinematics
 SIDES = ("right", "left")
 HEIGHT_JOINT = 3
 ARM_SLICE = slice(4, 22)  # both arms, fingers included, in action order
+FINGERS_IN_ARM_SLICE = (7, 8, 16, 17)  # the finger joints' places within ARM_SLICE
+
+
+def arm_joints_only() -> np.ndarray:
+    """Mask over ARM_SLICE that leaves the fingers out: their position follows the open/close
+    command, not the arm's joint target, so "posture reached" must not wait for them."""
+    mask = np.ones(ARM_SLICE.stop - ARM_SLICE.start, bool)
+    mask[list(FINGERS_IN_ARM_SLICE)] = False
+    return mask
 
 
 def wrap_angle(a: float) -> float:

@@ -66,6 +66,8 @@ class Approach:
     contact_steps: int  # ... or the base advanced over this many steps ...
     contact_advance_m: float  # ... at least this far ...
     contact_still_m: float  # ... while the chair kept its place ahead within this: pushing it
+    contact_max_rear_m: float  # ... and its rear (when seen) no farther ahead than this (a noisy
+    # estimate that moves with the robot is not a contact)
     lost_m: float  # chair centre farther ahead than this while carrying: it was left behind
     lost_sideways_m: float  # ... or this far to the side (it slipped out between the arms)
     lost_unseen_steps: int  # ... or its seat out of view this many steps running

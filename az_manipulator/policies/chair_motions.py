@@ -192,7 +192,9 @@ class ChairMotions:
                 return False
             (xy0, x0), (xy1, x1) = history[-a.contact_steps - 1], history[-1]
             advanced = float(np.linalg.norm(xy1 - xy0)) >= a.contact_advance_m
-            return bool(advanced and np.isfinite(x0) and np.isfinite(x1) and abs(x1 - x0) <= a.contact_still_m)
+            within_reach = not np.isfinite(rear) or rear <= a.contact_max_rear_m
+            kept_place = np.isfinite(x0) and np.isfinite(x1) and abs(x1 - x0) <= a.contact_still_m
+            return bool(advanced and within_reach and kept_place)
 
         def command():
             q, ahead = self.q(), self.chair_ahead()

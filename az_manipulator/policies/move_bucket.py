@@ -43,11 +43,10 @@ from az_manipulator.policies.bucket_motions import BucketMotions
 from az_manipulator.policies.bucket_perception import bucket_cluster, bucket_view, object_points
 from az_manipulator.policies.bucket_tracking import BucketTracker
 from az_manipulator.policies.chair_bucket_leaves import Do
-from az_manipulator.policies.chair_bucket_motion import control_config
+from az_manipulator.policies.chair_bucket_motion import arm_joints_only, control_config
 
 Sequence = py_trees.composites.Sequence
 Selector = py_trees.composites.Selector
-FINGER_POSITIONS_IN_ARMS = (7, 8, 16, 17)  # finger joints within the action-order arm slice 4:22
 
 
 def load_bucket_config(config) -> MoveBucketConfig:
@@ -66,8 +65,7 @@ class MoveBucketPolicy(Policy):
         if self.task != "MoveBucket":
             raise ValueError(f"MoveBucketPolicy drives MoveBucket, not {env_name!r}")
         self.controller = JointController(self.arms, control_config(self.cfg.control.yaw_kp, self.cfg.control.yaw_ki))
-        self.arm_joint_mask = np.ones(18, bool)
-        self.arm_joint_mask[list(FINGER_POSITIONS_IN_ARMS)] = False
+        self.arm_joint_mask = arm_joints_only()
 
     def reset(self) -> None:
         self.tracker = BucketTracker(self.cfg.belief.smoothing, self.cfg.belief.gate_m)

@@ -20,9 +20,12 @@ Variants are configs (``configs/PushChair_{paper,default}.yaml``):
 - paper: the seed's method. The chair centre is the PCA/bounding-box estimate alone, the base
   keeps its heading while it drives the hugged chair to the target, and it "nudges" by further
   carry rounds while still hugging. The paper's PID gains.
-- default: the seat seen from above gives the centre while the chair is hugged (the backrest is
+- default: when the target lies well off the line robot -> chair, the robot first circles the
+  chair to its far side (GoBehind: pushed sideways by one hand, a chair slips out between the
+  arms). The seat seen from above gives the centre while the chair is hugged (the backrest is
   out of view then), the base turns so the chair goes ahead of it, the policy watches the seat's
-  tilt, and once there it lets go and backs off, so the chair is left static, then re-checks.
+  tilt and whether the chair is still between the arms, and once there it lets go and backs
+  off, so the chair is left static, then re-checks and nudges if needed.
 
 The target position (the origin) is a fact of the task; the chair is perceived. Nothing here
 imports the simulator.
@@ -35,7 +38,8 @@ import py_trees
 from az_manipulator.behavior.leaves import Condition
 from az_manipulator.policies.base import Policy
 from az_manipulator.policies.chair_bucket_leaves import Do
-from az_manipulator.policies.chair_bucket_motion import HandPose, PostureSolver, control_config, mirrored, to_robot
+from az_manipulator.policies.chair_bucket_motion import (HandPose, PostureSolver, arm_joints_only, control_config,
+                                                         mirrored, to_robot)
 from az_manipulator.policies.chair_config import PushChairConfig
 from az_manipulator.policies.chair_motions import ChairMotions
 from az_manipulator.policies.chair_perception import chair_cluster, frame_estimate, object_points, seat_estimate
@@ -44,7 +48,6 @@ from az_manipulator.control.joint_controller import JointController
 
 Sequence = py_trees.composites.Sequence
 Selector = py_trees.composites.Selector
-FINGER_POSITIONS_IN_ARMS = (7, 8, 16, 17)  # finger joints within the action-order arm slice 4:22
 
 
 def load_chair_config(config) -> PushChairConfig:
@@ -62,8 +65,7 @@ class PushChairPolicy(Policy):
         if self.task != "PushChair":
             raise ValueError(f"PushChairPolicy drives PushChair, not {env_name!r}")
         self.controller = JointController(self.arms, control_config(self.cfg.control.yaw_kp, self.cfg.control.yaw_ki))
-        self.arm_joint_mask = np.ones(18, bool)
-        self.arm_joint_mask[list(FINGER_POSITIONS_IN_ARMS)] = False
+        self.arm_joint_mask = arm_joints_only()
         self.hug_postures = self._solve_hug_postures()
         self.hug_arms: np.ndarray | None = None  # the posture of the current hug (see ChairMotions)
 
@@ -86,11 +88,9 @@ class PushChairPolicy(Policy):
     def perceive(self, obs: dict, q: np.ndarray) -> None:
         p = self.cfg.perception
         points = chair_cluster(object_points(obs, q[:2], p), p)
-        views = {}
-        if "frame" in self.cfg.belief.sources:
-            views["frame"] = frame_estimate(points, q)
-        if "seat" in self.cfg.belief.sources:
-            views["seat"] = seat_estimate(points, q, p)
+        # Both views every step: the belief takes its centre from the config's sources only, but
+        # the seat seen from above also tells when the chair is between the arms (engaged).
+        views = {"frame": frame_estimate(points, q), "seat": seat_estimate(points, q, p)}
         self.tracker.update(views, q)
         seen = [v for v in views.values() if v.seen]
         seat = views.get("seat")
