@@ -26,3 +26,11 @@ def test_keyframe_strip_of_a_live_episode(tmp_path):
                             "az_manipulator.policies.baselines:ZeroPolicy", camera_size=(100, 40))
     img = imageio.imread(out)
     assert img.shape[1] > 600 and img.std() > 5
+
+
+def test_render_trees_draws_each_task_policy(tmp_path):
+    assert figures.main(["trees", "--config", "paper", "--out", str(tmp_path)]) == 0
+    pngs = sorted(p.name for p in tmp_path.glob("tree_*_paper.png"))
+    assert pngs == [f"tree_{t}_paper.png" for t in sorted(["MoveBucket", "OpenCabinetDoor", "OpenCabinetDrawer",
+                                                             "PushChair"])]
+    assert all((tmp_path / p).read_bytes()[:4] == b"\x89PNG" for p in pngs)

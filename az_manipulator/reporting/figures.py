@@ -6,6 +6,7 @@ episode. Each writes one PNG.
     az-manipulator render chair    [--fixture F] --out chair.png     backrest PCA, centre, mean, truth
     az-manipulator render rim      [--fixture F] --out rim.png       bucket rim slice
     az-manipulator render keyframes --env ENV [--level L] --out strip.png   live episode key frames
+    az-manipulator render trees --out DIR [--config default]        each task policy's behavior tree
     az-manipulator render all --out DIR                             every fixture figure
 """
 from __future__ import annotations
@@ -205,19 +206,38 @@ def _save(fig, out: Path) -> Path:
 FIXTURE_FIGURES = {"handles": handles, "grasps": grasps, "chair": chair, "rim": rim}
 
 
+def trees(out_dir: Path, config: str = "default") -> list[Path]:
+    """One picture per task policy: its behavior tree as built at reset (no simulator needed)."""
+    from user_solution import TASK_POLICIES, UserPolicy
+
+    from ..behavior.render import render_tree
+
+    paths = []
+    for env_id in TASK_POLICIES:
+        policy = UserPolicy(env_id, config=config)
+        name = env_id.split("-")[0]
+        paths.append(render_tree(policy._impl.runner.tree, Path(out_dir) / f"tree_{name}_{config}.png",
+                                 use_dot=False))
+    return paths
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="az-manipulator render", description=__doc__.splitlines()[0])
-    p.add_argument("figure", choices=[*FIXTURE_FIGURES, "keyframes", "all"])
+    p.add_argument("figure", choices=[*FIXTURE_FIGURES, "keyframes", "trees", "all"])
     p.add_argument("--fixture", type=Path, default=None, help="a recorded .npz (default: the first test fixture)")
     p.add_argument("--env", default=None, help="keyframes: the task id")
     p.add_argument("--level", type=int, default=0)
     p.add_argument("--policy", default="user_solution:UserPolicy")
-    p.add_argument("--out", type=Path, required=True, help="PNG path (a folder for 'all')")
+    p.add_argument("--config", default="default", help="trees: the policy variant (paper|default)")
+    p.add_argument("--out", type=Path, required=True, help="PNG path (a folder for 'all' and 'trees')")
     args = p.parse_args(argv)
     try:
         if args.figure == "all":
             for name, fn in FIXTURE_FIGURES.items():
                 print(fn(_fixture(None, TASK_OF_FIGURE[name]), args.out / f"{name}.png"))
+        elif args.figure == "trees":
+            for path in trees(args.out, args.config):
+                print(path)
         elif args.figure == "keyframes":
             if args.env is None:
                 print("az-manipulator render keyframes: give --env", file=sys.stderr)
