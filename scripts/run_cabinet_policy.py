@@ -14,20 +14,10 @@ import gymnasium as gym
 import numpy as np
 
 import az_manipulator  # noqa: F401  (registers the tasks)
+from az_manipulator.evaluation.levels import parse_levels
 from az_manipulator.policies.open_cabinet import OpenCabinetDoorPolicy, OpenCabinetDrawerPolicy
 
 POLICIES = {"OpenCabinetDrawer-v0": OpenCabinetDrawerPolicy, "OpenCabinetDoor-v0": OpenCabinetDoorPolicy}
-
-
-def parse_levels(text: str) -> list[int]:
-    out = []
-    for part in text.split(","):
-        if "-" in part:
-            a, b = part.split("-")
-            out += list(range(int(a), int(b) + 1))
-        elif part:
-            out.append(int(part))
-    return out
 
 
 def run_episode(env, policy, level: int, trace: bool) -> dict:

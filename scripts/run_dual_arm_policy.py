@@ -21,6 +21,7 @@ import gymnasium as gym
 import numpy as np
 
 import az_manipulator  # noqa: F401  (registers the tasks)
+from az_manipulator.evaluation.levels import parse_levels
 
 POLICIES = {"PushChair-v0": "az_manipulator.policies.push_chair:PushChairPolicy",
             "MoveBucket-v0": "az_manipulator.policies.move_bucket:MoveBucketPolicy"}
@@ -32,17 +33,6 @@ FLAG_INFO = ("chair_close_to_target", "chair_standing", "chair_static", "ball_in
 def policy_class(env_name: str):
     module, name = POLICIES[env_name].split(":")
     return getattr(importlib.import_module(module), name)
-
-
-def parse_levels(text: str) -> list[int]:
-    out = []
-    for part in text.split(","):
-        if "-" in part:
-            a, b = part.split("-")
-            out += list(range(int(a), int(b) + 1))
-        elif part:
-            out.append(int(part))
-    return out
 
 
 def _value(v):

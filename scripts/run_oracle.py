@@ -16,18 +16,10 @@ import time
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("LP_NUM_THREADS", "1")
 
+from az_manipulator.evaluation.levels import parse_levels  # noqa: E402
 from az_manipulator.sim.oracles import CabinetOracle  # noqa: E402
-from az_manipulator.sim.oracles.episodes import (contact_filter_problem, make_env, run_episode,  # noqa: E402
-                                                 wilson_interval)
-
-
-def parse_levels(text: str) -> list[int]:
-    """``"0-49"``, ``"3,7,9"`` or a mix such as ``"0-4,10"``."""
-    levels: list[int] = []
-    for part in text.split(","):
-        lo, sep, hi = part.partition("-")
-        levels += list(range(int(lo), int(hi) + 1)) if sep else [int(lo)]
-    return levels
+from az_manipulator.evaluation.metrics import wilson_interval  # noqa: E402
+from az_manipulator.sim.oracles.episodes import contact_filter_problem, make_env, run_episode  # noqa: E402
 
 
 def episode_line(r) -> str:

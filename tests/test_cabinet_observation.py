@@ -6,7 +6,6 @@ from scipy.spatial.transform import Rotation
 
 import az_manipulator  # noqa: F401
 from az_manipulator.obs_format import check_observation
-from az_manipulator.sim import contract as C
 from az_manipulator.sim.objects import splits
 from az_manipulator.sim.objects.export import export_partnet
 

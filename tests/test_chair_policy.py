@@ -9,7 +9,8 @@ from az_manipulator.perception.fixtures import fixture_paths, load_fixture
 from az_manipulator.policies.chair_bucket_motion import (heading, speed_towards, to_robot, to_world, velocity_target,
                                                          yaw_target)
 from az_manipulator.policies.chair_config import PushChairConfig
-from az_manipulator.policies.chair_perception import object_points, seat_estimate
+from az_manipulator.policies.chair_perception import seat_estimate
+from az_manipulator.policies.dual_arm import object_points
 from az_manipulator.policies.chair_tracking import ChairTracker
 from az_manipulator.policies.chair_perception import ChairView
 from az_manipulator.policies.push_chair import PushChairPolicy

@@ -1,6 +1,5 @@
 """The Policy pipeline on synthetic observations (no simulator)."""
 import numpy as np
-import py_trees
 import pytest
 
 from az_manipulator.behavior.leaves import Action, MotionCommand

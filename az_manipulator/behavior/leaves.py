@@ -17,6 +17,7 @@ from py_trees.common import Status
 from az_manipulator.behavior.blackboard import FeatureBoard
 
 COMMAND_KEY = "command"
+NEVER = 10**9  # budget of a leaf that only a condition ends (holding still until the episode ends)
 
 
 @dataclass(frozen=True, eq=False)  # eq=False: a numpy field makes == ambiguous
@@ -76,6 +77,10 @@ class Action(py_trees.behaviour.Behaviour):
         if self.done_fn():
             self.feedback_message = f"done after {self.steps} steps"
             return Status.SUCCESS
+        return self._command_within_budget()
+
+    def _command_within_budget(self) -> Status:
+        """The budget check and one published command (``done_fn`` already asked this tick)."""
         if self.steps >= self.budget_steps:
             self.feedback_message = f"budget of {self.budget_steps} steps exhausted"
             return Status.FAILURE
@@ -87,6 +92,50 @@ class Action(py_trees.behaviour.Behaviour):
         self.board.set(self.command_key, command)
         self.feedback_message = f"step {self.steps}/{self.budget_steps}"
         return Status.RUNNING
+
+
+class GuardedAction(Action):
+    """An :class:`Action` that may also fail early: ``fail_fn()`` returns why (a string) or None.
+
+    Order each tick: done -> fail -> budget -> command, so a goal reached on a bad step still
+    counts; ``done_fn`` is asked once a tick (it may keep per-tick state, e.g. whether the
+    fingers moved since the last tick). ``on_start`` runs when the node (re)starts, e.g. to
+    freeze the grasp or pose it works on for one attempt.
+    """
+
+    def __init__(self, name: str, board: FeatureBoard, command_fn: Callable[[], MotionCommand | None],
+                 done_fn: Callable[[], bool], budget_steps: int, fail_fn: Callable[[], str | None] | None = None,
+                 on_start: Callable[[], None] | None = None):
+        super().__init__(name, board, command_fn, done_fn, budget_steps)
+        self.fail_fn, self.on_start = fail_fn, on_start
+
+    def initialise(self) -> None:
+        super().initialise()
+        if self.on_start is not None:
+            self.on_start()
+
+    def update(self) -> Status:
+        if self.done_fn():
+            self.feedback_message = f"done after {self.steps} steps"
+            return Status.SUCCESS
+        reason = self.fail_fn() if self.fail_fn is not None else None
+        if reason:
+            self.feedback_message = f"{reason} (after {self.steps} steps)"
+            return Status.FAILURE
+        return self._command_within_budget()
+
+
+class Do(py_trees.behaviour.Behaviour):
+    """Runs ``fn()`` once and succeeds: bookkeeping between steps of a sequence (counting an
+    attempt, forgetting a handle that moved)."""
+
+    def __init__(self, name: str, fn: Callable[[], None]):
+        super().__init__(name=name)
+        self.fn = fn
+
+    def update(self) -> Status:
+        self.fn()
+        return Status.SUCCESS
 
 
 class GripperAction(Action):

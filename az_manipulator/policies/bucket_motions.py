@@ -12,9 +12,9 @@ import math
 
 import numpy as np
 
-from az_manipulator.behavior.leaves import MotionCommand
 from az_manipulator.planning.ik import GripperTarget
-from az_manipulator.policies.chair_bucket_leaves import NEVER, Step
+from az_manipulator.behavior.leaves import GuardedAction
+from az_manipulator.policies.dual_arm import DualArmMotions
 from az_manipulator.policies.chair_bucket_motion import (ARM_SLICE, HEIGHT_JOINT, heading, speed_towards, tcp_rotation,
                                                          velocity_target, wrap_angle)
 
@@ -31,20 +31,8 @@ def _targets(centre, rim_dir_right, radius, z, R_right, R_left, pos_tol, rot_tol
             GripperTarget("left", c - d * radius, R_left, pos_tol, rot_tol)]
 
 
-class BucketMotions:
+class BucketMotions(DualArmMotions):
     """Leaf builders bound to one policy (its board, tracker, kinematics and config)."""
-
-    def __init__(self, policy):
-        self.p = policy
-
-    # ------------------------------------------------------------------ shorthands
-    @property
-    def cfg(self):
-        return self.p.cfg
-
-    @property
-    def board(self):
-        return self.p.board
 
     @property
     def bucket(self):
@@ -54,21 +42,9 @@ class BucketMotions:
     def plan(self) -> dict:
         return self.p.plan  # the current attempt's poses (reset per attempt)
 
-    def q(self) -> np.ndarray:
-        return self.board.get("q")
-
-    def held_target(self) -> np.ndarray:
-        return (self.p.q_target if self.p.q_target is not None else self.q()).copy()
-
     def fingers(self) -> dict:
         state = self.plan.get("fingers", "close")
         return {"right": state, "left": state}
-
-    def command(self, source: str, q_target: np.ndarray) -> MotionCommand:
-        return MotionCommand(source, (), np.asarray(q_target, float), self.fingers())
-
-    def kp_xy(self) -> float:
-        return float(self.p.controller.config.pid.base_translation.kp)
 
     def arms_reached(self, q_goal: np.ndarray, tol: float) -> bool:
         err = np.abs(self.q()[ARM_SLICE] - q_goal[ARM_SLICE])[self.p.arm_joint_mask]
@@ -87,7 +63,7 @@ class BucketMotions:
         return seed
 
     # ------------------------------------------------------------------ planning
-    def plan_hug(self, name: str = "PlanHug") -> Step:
+    def plan_hug(self, name: str = "PlanHug") -> GuardedAction:
         """Pre-hug (hands outside the bucket's two sides, level with the hug) and hug (pressed on
         the wall under the lip) joint targets; the robot faces the bucket from where it stands."""
         h = self.cfg.hug
@@ -127,7 +103,7 @@ class BucketMotions:
         lip = v.lip_bottom_m if np.isfinite(v.lip_bottom_m) else v.rim_z - h.lip_default_m
         return float(lip - h.below_lip_m)
 
-    def plan_grasp(self, name: str = "PlanGrasp") -> Step:
+    def plan_grasp(self, name: str = "PlanGrasp") -> GuardedAction:
         """Both grippers pointing down onto the rim at opposite points, fingers open across it,
         closing radially. The pair is the one with the least handle clutter, weighed against how
         far the base must turn to have the pair at its sides."""
@@ -170,7 +146,7 @@ class BucketMotions:
         cost = g.clutter_per_point * clutter + g.turn_per_rad * turn
         return float(v.sector_angles[int(np.argmin(cost))])
 
-    def _planner(self, name: str, solve) -> Step:
+    def _planner(self, name: str, solve) -> GuardedAction:
         state = {}
 
         def start():
@@ -179,17 +155,17 @@ class BucketMotions:
             if state["why"] is None:
                 state["why"] = solve()
 
-        return Step(name, self.board, lambda: self.command(name, self.held_target()), lambda: "hold" in self.plan,
+        return GuardedAction(name, self.board, lambda: self.command(name, self.held_target()), lambda: "hold" in self.plan,
                     1, fail_fn=lambda: state["why"], on_start=start)
 
     # ------------------------------------------------------------------ reaching and holding
-    def reach_pre(self, name: str = "ReachPrePose") -> Step:
+    def reach_pre(self, name: str = "ReachPrePose") -> GuardedAction:
         def done():
             return self.base_reached(self.plan["pre"]) and self.arms_reached(self.plan["pre"], self.cfg.reach.arm_rad)
 
-        return Step(name, self.board, lambda: self.command(name, self.plan["pre"]), done, self.cfg.budgets.reach_steps)
+        return GuardedAction(name, self.board, lambda: self.command(name, self.plan["pre"]), done, self.cfg.budgets.reach_steps)
 
-    def take_hold(self, name: str = "TakeHold") -> Step:
+    def take_hold(self, name: str = "TakeHold") -> GuardedAction:
         """Hug: press the hands onto the wall for a few steps. Grasp: lower the open fingers
         round the rim (by the height actuator), then close them for a few steps."""
         state = {}
@@ -219,14 +195,14 @@ class BucketMotions:
                 return True
             return False
 
-        return Step(name, self.board, command, finish_if_done, self.cfg.budgets.hold_steps, on_start=start)
+        return GuardedAction(name, self.board, command, finish_if_done, self.cfg.budgets.hold_steps, on_start=start)
 
     def slipped(self) -> str | None:
         if self.bucket.held and self.bucket.drop_m > self.cfg.lift.slip_m:
             return f"bucket slipped ({self.bucket.drop_m * 100:.0f} cm below the hands)"
         return None
 
-    def lift(self, name: str = "Lift") -> Step:
+    def lift(self, name: str = "Lift") -> GuardedAction:
         lp = self.cfg.lift
 
         def goal() -> np.ndarray:
@@ -234,11 +210,11 @@ class BucketMotions:
             t[HEIGHT_JOINT] = float(np.clip(self.plan["lift_from"] + lp.height_m, *HEIGHT_LIMITS))
             return t
 
-        return Step(name, self.board, lambda: self.command(name, goal()),
+        return GuardedAction(name, self.board, lambda: self.command(name, goal()),
                     lambda: abs(self.q()[HEIGHT_JOINT] - goal()[HEIGHT_JOINT]) <= lp.reached_m,
                     self.cfg.budgets.lift_steps, fail_fn=self.slipped)
 
-    def carry(self, name: str = "Carry") -> Step:
+    def carry(self, name: str = "Carry") -> GuardedAction:
         """Drive the held bucket's centre over the target, re-estimated every step."""
         c = self.cfg.carry
 
@@ -256,9 +232,9 @@ class BucketMotions:
         def done():
             return self.bucket.seen and float(np.linalg.norm(TARGET_XY - self.bucket.centre)) <= c.stop_m
 
-        return Step(name, self.board, command, done, self.cfg.budgets.carry_steps, fail_fn=self.slipped)
+        return GuardedAction(name, self.board, command, done, self.cfg.budgets.carry_steps, fail_fn=self.slipped)
 
-    def set_down(self, name: str = "SetDown") -> Step:
+    def set_down(self, name: str = "SetDown") -> GuardedAction:
         """Lower the body until the bucket's bottom is just above the platform's top, then wait a
         few steps for it to settle."""
         s = self.cfg.set_down
@@ -279,10 +255,10 @@ class BucketMotions:
             state["settled"] += 1
             return state["settled"] > s.settle_steps
 
-        return Step(name, self.board, lambda: self.command(name, state["goal"]), done,
+        return GuardedAction(name, self.board, lambda: self.command(name, state["goal"]), done,
                     self.cfg.budgets.set_down_steps, on_start=start)
 
-    def let_go(self, name: str = "LetGo") -> Step:
+    def let_go(self, name: str = "LetGo") -> GuardedAction:
         """Hug: move the hands back out to the pre-hug spacing. Grasp: open the fingers, then raise
         the hands above the rim. The bucket stays where it was put."""
         r = self.cfg.release
@@ -311,9 +287,9 @@ class BucketMotions:
                 return abs(self.q()[HEIGHT_JOINT] - raised) <= self.cfg.reach.height_m
             return self.arms_reached(state["goal"], r.open_arm_rad)
 
-        return Step(name, self.board, command, done, self.cfg.budgets.release_steps, on_start=start)
+        return GuardedAction(name, self.board, command, done, self.cfg.budgets.release_steps, on_start=start)
 
-    def back_off(self, name: str = "BackOff") -> Step:
+    def back_off(self, name: str = "BackOff") -> GuardedAction:
         r = self.cfg.release
         state = {}
 
@@ -337,24 +313,10 @@ class BucketMotions:
                 return True
             return False
 
-        return Step(name, self.board, command, done, self.cfg.budgets.release_steps, on_start=start)
+        return GuardedAction(name, self.board, command, done, self.cfg.budgets.release_steps, on_start=start)
 
-    def hold_still(self, name: str = "HoldStill") -> Step:
-        state = {}
-
-        def start():
-            state["q"] = self.held_target()
-
-        return Step(name, self.board, lambda: self.command(name, state["q"]), lambda: False, NEVER, on_start=start)
-
-    def see_bucket(self, name: str = "SeeBucket") -> Step:
-        state = {}
-
-        def start():
-            state["q"] = self.held_target()
-
-        return Step(name, self.board, lambda: self.command(name, state["q"]), lambda: self.bucket.seen,
-                    self.cfg.budgets.see_steps, on_start=start)
+    def see_bucket(self, name: str = "SeeBucket") -> GuardedAction:
+        return self.keep_target_until(name, lambda: self.bucket.seen, self.cfg.budgets.see_steps)
 
     # ------------------------------------------------------------------ conditions
     def delivered(self) -> bool:

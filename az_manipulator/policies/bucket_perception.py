@@ -19,7 +19,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from az_manipulator.perception.bucket import RimEstimate, estimate_rim
-from az_manipulator.perception.cloud import largest_cluster
 from az_manipulator.perception.config import RimConfig, default_config
 
 
@@ -53,28 +52,6 @@ class BucketView:
     sector_angles: np.ndarray | None = None  # world yaw of each clutter sector's middle
     handle_clutter: np.ndarray | None = None  # points per sector
     n_points: int = 0
-
-
-def object_points(obs: dict, base_xy: np.ndarray, p: BucketPerceptionParams) -> np.ndarray:
-    """Non-robot points of plausible height near the base, float64 (M, 3); height test first
-    (it drops the floor and the platform top, most of the cloud), the rest on what is left."""
-    pc = obs["pointcloud"]
-    xyz = np.asarray(pc["xyz"])
-    if xyz.ndim != 2 or len(xyz) == 0:
-        return np.zeros((0, 3))
-    z = xyz[:, 2]
-    with np.errstate(invalid="ignore"):
-        idx = np.flatnonzero((z > p.min_z_m) & (z < p.max_z_m))
-        sub = xyz[idx].astype(np.float64)
-        keep = (np.abs(sub[:, 0] - base_xy[0]) < p.max_range_m) & (np.abs(sub[:, 1] - base_xy[1]) < p.max_range_m)
-    keep &= ~np.asarray(pc["seg"])[idx, 0].astype(bool)
-    return sub[keep]
-
-
-def bucket_cluster(points: np.ndarray, p: BucketPerceptionParams) -> np.ndarray:
-    if len(points) < p.min_points:
-        return points
-    return points[largest_cluster(points, p.cluster_cell_m)]
 
 
 def bucket_view(points: np.ndarray, p: BucketPerceptionParams, rim_cfg: RimConfig | None = None) -> BucketView:

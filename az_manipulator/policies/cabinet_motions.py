@@ -11,15 +11,13 @@ import numpy as np
 import py_trees
 from scipy.spatial.transform import Rotation
 
-from az_manipulator.behavior.leaves import Condition, MotionCommand
+from az_manipulator.behavior.leaves import NEVER, Condition, Do, GuardedAction, MotionCommand
 from az_manipulator.planning.ik import GripperTarget, rotation_angle, vector_angle
 from az_manipulator.policies import cabinet_features as F
-from az_manipulator.policies.cabinet_leaves import Do, GuardedAction
 
 SIDE = "right"  # the cabinet tasks' single arm
 START_ARM_QPOS = (0.0, 0.0, 0.0, -1.5, 0.0, 3.0, 0.78)  # the arm's start pose (ms1-tasks.md)
 HEIGHT_RANGE_M = (0.0, 1.6)  # the height actuator's range
-NEVER = 10**9  # budget of nodes that end only by a condition
 IK_FAILURE_STREAK = 6  # a continuous motion whose IK fails this many steps running has failed
 FINGERS_STILL_M = 5e-4  # finger opening changing less than this a step: the fingers have stopped
 

@@ -12,7 +12,7 @@ import numpy as np
 import py_trees
 
 from az_manipulator.policies import cabinet_features as F
-from az_manipulator.policies.cabinet_leaves import GuardedAction
+from az_manipulator.behavior.leaves import GuardedAction
 from az_manipulator.policies.cabinet_motions import CabinetMotions
 
 TANGENT_EPS_RAD = 1e-3  # step of the numerical tangent of a door arc

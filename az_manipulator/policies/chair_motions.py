@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from az_manipulator.behavior.leaves import MotionCommand
-from az_manipulator.policies.chair_bucket_leaves import NEVER, Step
+from az_manipulator.behavior.leaves import GuardedAction
+from az_manipulator.policies.dual_arm import DualArmMotions
 from az_manipulator.policies.chair_bucket_motion import (ARM_SLICE, HEIGHT_JOINT, heading, speed_towards,
                                                          to_robot, velocity_target, wrap_angle, yaw_target)
 
@@ -19,40 +19,15 @@ FINGERS_CLOSED = {"right": "close", "left": "close"}  # closed fingers: a flat, 
 TARGET_XY = np.zeros(2)  # the task's target: the origin (a fact of the task, not perceived)
 
 
-class ChairMotions:
+class ChairMotions(DualArmMotions):
     """Leaf builders bound to one policy (its board, tracker, posture and config)."""
-
-    def __init__(self, policy):
-        self.p = policy
-
-    # ------------------------------------------------------------------ shorthands
-    @property
-    def cfg(self):
-        return self.p.cfg
-
-    @property
-    def board(self):
-        return self.p.board
 
     @property
     def chair(self):
         return self.p.tracker  # looked up per call: reset() makes a new tracker
 
-    def q(self) -> np.ndarray:
-        return self.board.get("q")
-
-    def held_target(self) -> np.ndarray:
-        """Where the robot was last sent (not where it sagged to): the joint target to keep."""
-        return (self.p.q_target if self.p.q_target is not None else self.q()).copy()
-
-    def command(self, source: str, q_target: np.ndarray) -> MotionCommand:
-        return MotionCommand(source, (), np.asarray(q_target, float), dict(FINGERS_CLOSED))
-
-    def kp_xy(self) -> float:
-        return float(self.p.controller.config.pid.base_translation.kp)
-
-    def kp_yaw(self) -> float:
-        return float(self.p.controller.config.pid.base_rotation.kp)
+    def fingers(self) -> dict:
+        return dict(FINGERS_CLOSED)
 
     def with_posture(self, q_target: np.ndarray) -> np.ndarray:
         """The hug posture's arms and body height (arms as they are while no posture is chosen)."""
@@ -69,23 +44,8 @@ class ChairMotions:
         return None if not self.chair.seen else to_robot(self.q(), self.chair.centre)
 
     # ------------------------------------------------------------------ leaves
-    def hold_still(self, name: str = "HoldStill") -> Step:
-        """Keep the last target until the episode ends: a placed chair must be left static."""
-        state = {}
-
-        def start():
-            state["q"] = self.held_target()
-
-        return Step(name, self.board, lambda: self.command(name, state["q"]), lambda: False, NEVER, on_start=start)
-
-    def see_chair(self, name: str = "SeeChair") -> Step:
-        state = {}
-
-        def start():
-            state["q"] = self.held_target()
-
-        return Step(name, self.board, lambda: self.command(name, state["q"]), lambda: self.chair.seen,
-                    self.cfg.budgets.see_steps, on_start=start)
+    def see_chair(self, name: str = "SeeChair") -> GuardedAction:
+        return self.keep_target_until(name, lambda: self.chair.seen, self.cfg.budgets.see_steps)
 
     def target_off_line(self) -> float:
         """Angle between the line robot -> chair and the line chair -> target (0: pushed straight)."""
@@ -94,7 +54,7 @@ class ChairMotions:
         to_target = TARGET_XY - self.chair.centre
         return abs(wrap_angle(float(np.arctan2(to_target[1], to_target[0]) - np.arctan2(to_chair[1], to_chair[0]))))
 
-    def go_behind(self, name: str = "GoBehind") -> Step:
+    def go_behind(self, name: str = "GoBehind") -> GuardedAction:
         """Circle the chair (arms still in their start pose, clear of it) to its far side from the
         target; skipped when the target is already nearly straight ahead, or the chair is near it."""
         g, a = self.cfg.go_behind, self.cfg.approach
@@ -123,9 +83,9 @@ class ChairMotions:
             t[2] = yaw_target(q, face, a.free_turn_rate_rad_s, self.kp_yaw())
             return self.command(name, t)
 
-        return Step(name, self.board, command, done, self.cfg.budgets.go_behind_steps, on_start=start)
+        return GuardedAction(name, self.board, command, done, self.cfg.budgets.go_behind_steps, on_start=start)
 
-    def hug_posture(self, name: str = "HugPosture") -> Step:
+    def hug_posture(self, name: str = "HugPosture") -> GuardedAction:
         """Face the chair and bring both hands down beside it, the body at hugging height. The
         narrowest hand spacing whose sweep is clear of the chair is chosen (and kept for this hug);
         while none is clear, the base turns to face the chair and, if it is close, backs away."""
@@ -169,9 +129,9 @@ class ChairMotions:
         def fail():
             return None if self.p.hug_postures else "no IK solution for any hug posture"
 
-        return Step(name, self.board, command, done, self.cfg.budgets.hug_steps, fail_fn=fail, on_start=start)
+        return GuardedAction(name, self.board, command, done, self.cfg.budgets.hug_steps, fail_fn=fail, on_start=start)
 
-    def engage(self, name: str = "Engage") -> Step:
+    def engage(self, name: str = "Engage") -> GuardedAction:
         """Drive forward, facing the chair, until its back meets the body column: then the chair
         is between the arms and moves with the robot. Met: its rear (or its seat-view centre) is
         as close as the body, or the base keeps advancing while the chair keeps its place ahead."""
@@ -209,7 +169,7 @@ class ChairMotions:
             t[0:2] = velocity_target(q, heading(q[2]) * speed, self.kp_xy())
             return self.command(name, t)
 
-        return Step(name, self.board, command, engaged, self.cfg.budgets.engage_steps, on_start=start)
+        return GuardedAction(name, self.board, command, engaged, self.cfg.budgets.engage_steps, on_start=start)
 
     def take_hold(self) -> None:
         """From here on the chair moves with the robot; remember how far ahead it sits."""
@@ -217,7 +177,7 @@ class ChairMotions:
         ahead = self.chair_ahead()
         self.board.set("engaged_ahead_m", float(ahead[0]) if ahead is not None else None)
 
-    def carry(self, name: str = "Carry") -> Step:
+    def carry(self, name: str = "Carry") -> GuardedAction:
         """Drive the hugged chair's centre to the target, re-estimated every step; turn so the chair
         goes ahead of the base (pushed by the body, not dragged sideways by one hand)."""
         c = self.cfg.carry
@@ -263,10 +223,10 @@ class ChairMotions:
                 return f"seat out of view for {self.chair.steps_without_seat} steps: chair lost"
             return None
 
-        return Step(name, self.board, command, lambda: self.distance_to_target() <= c.stop_m,
+        return GuardedAction(name, self.board, command, lambda: self.distance_to_target() <= c.stop_m,
                     self.cfg.budgets.carry_steps, fail_fn=fail, on_start=start)
 
-    def back_off(self, name: str = "BackOff") -> Step:
+    def back_off(self, name: str = "BackOff") -> GuardedAction:
         """Let go: back straight out of the hug (the hands slide back along the chair's sides) and
         wait for the chair to come to rest."""
         s = self.cfg.settle
@@ -295,7 +255,7 @@ class ChairMotions:
                 return True
             return False
 
-        return Step(name, self.board, command, done, self.cfg.budgets.settle_steps, on_start=start)
+        return GuardedAction(name, self.board, command, done, self.cfg.budgets.settle_steps, on_start=start)
 
     def placed(self) -> bool:
         """The chair rests within tolerance of the target (and, when the policy lets go, is free)."""

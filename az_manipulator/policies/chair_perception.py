@@ -16,7 +16,7 @@ Two views need two estimators:
   seat, about that far behind the front edge: office seats are 0.44-0.52 m deep and sit up to a
   few centimetres ahead of the column.
 
-:func:`object_points` is the fast cut of the raw cloud both use (192000 points a step at the
+:func:`~az_manipulator.policies.dual_arm.object_points` is the fast cut of the raw cloud both use (192000 points a step at the
 full camera size: boolean masks, nothing slower).
 """
 from __future__ import annotations
@@ -26,7 +26,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from az_manipulator.perception.chair import ChairFrame, estimate_chair_frame
-from az_manipulator.perception.cloud import largest_cluster
 from az_manipulator.policies.chair_bucket_motion import to_robot, to_world
 
 
@@ -64,30 +63,6 @@ class ChairView:
     nearest_m: float = float("nan")  # distance base -> nearest chair point (xy)
     rear_ahead_m: float = float("nan")  # robot-frame x of the chair's rear in front of the base
     n_points: int = 0
-
-
-def object_points(obs: dict, base_xy: np.ndarray, p: ChairPerceptionParams) -> np.ndarray:
-    """Non-robot points of plausible height near the base, float64 (M, 3).
-
-    The height test runs first, on all points, and drops the floor (most of the cloud); the
-    other tests run on what is left. NaN and inf fail one of the comparisons and are dropped."""
-    pc = obs["pointcloud"]
-    xyz = np.asarray(pc["xyz"])
-    if xyz.ndim != 2 or len(xyz) == 0:
-        return np.zeros((0, 3))
-    z = xyz[:, 2]
-    with np.errstate(invalid="ignore"):
-        idx = np.flatnonzero((z > p.min_z_m) & (z < p.max_z_m))
-        sub = xyz[idx].astype(np.float64)
-        keep = (np.abs(sub[:, 0] - base_xy[0]) < p.max_range_m) & (np.abs(sub[:, 1] - base_xy[1]) < p.max_range_m)
-    keep &= ~np.asarray(pc["seg"])[idx, 0].astype(bool)
-    return sub[keep]
-
-
-def chair_cluster(points: np.ndarray, p: ChairPerceptionParams) -> np.ndarray:
-    if len(points) < p.min_points:
-        return points
-    return points[largest_cluster(points, p.cluster_cell_m)]
 
 
 def frame_estimate(points: np.ndarray, q: np.ndarray, frame_cfg=None) -> ChairView:

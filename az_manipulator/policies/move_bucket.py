@@ -35,15 +35,12 @@ from __future__ import annotations
 import numpy as np
 import py_trees
 
-from az_manipulator.behavior.leaves import Condition
-from az_manipulator.control.joint_controller import JointController
-from az_manipulator.policies.base import Policy
+from az_manipulator.behavior.leaves import Condition, Do
 from az_manipulator.policies.bucket_config import MoveBucketConfig
 from az_manipulator.policies.bucket_motions import BucketMotions
-from az_manipulator.policies.bucket_perception import bucket_cluster, bucket_view, object_points
+from az_manipulator.policies.bucket_perception import bucket_view
 from az_manipulator.policies.bucket_tracking import BucketTracker
-from az_manipulator.policies.chair_bucket_leaves import Do
-from az_manipulator.policies.chair_bucket_motion import arm_joints_only, control_config
+from az_manipulator.policies.dual_arm import DualArmPolicy, largest_object, object_points
 
 Sequence = py_trees.composites.Sequence
 Selector = py_trees.composites.Selector
@@ -55,17 +52,15 @@ def load_bucket_config(config) -> MoveBucketConfig:
     return MoveBucketConfig.load(config or "default")
 
 
-class MoveBucketPolicy(Policy):
+class MoveBucketPolicy(DualArmPolicy):
+    TASK, DONE_LEAF, DONE_WORD = "MoveBucket", "HoldDelivered", "delivered"
+
     def __init__(self, env_name: str = "MoveBucket-v0", config=None):
         self.cfg = load_bucket_config(config)
         self.motions = BucketMotions(self)
         self.tracker = BucketTracker(self.cfg.belief.smoothing, self.cfg.belief.gate_m)
         self.plan: dict = {}
         super().__init__(env_name, self.cfg)
-        if self.task != "MoveBucket":
-            raise ValueError(f"MoveBucketPolicy drives MoveBucket, not {env_name!r}")
-        self.controller = JointController(self.arms, control_config(self.cfg.control.yaw_kp, self.cfg.control.yaw_ki))
-        self.arm_joint_mask = arm_joints_only()
 
     def reset(self) -> None:
         self.tracker = BucketTracker(self.cfg.belief.smoothing, self.cfg.belief.gate_m)
@@ -75,7 +70,7 @@ class MoveBucketPolicy(Policy):
     # ------------------------------------------------------------------ perception
     def perceive(self, obs: dict, q: np.ndarray) -> None:
         p = self.cfg.perception
-        view = bucket_view(bucket_cluster(object_points(obs, q[:2], p), p), p)
+        view = bucket_view(largest_object(object_points(obs, q[:2], p), p), p)
         self.tracker.update(view, q)
         if view.seen and not self.board.get("bucket_height_m", None):
             # The bucket starts on the floor: its first rim height is its standing height.
@@ -102,21 +97,3 @@ class MoveBucketPolicy(Policy):
                                                                  mo.hold_still("HoldDelivered")])
         deliver = Selector("DeliverBucket", memory=False, children=[delivered, attempt, mo.hold_still("GaveUp")])
         return Sequence("MoveBucket", memory=True, children=[mo.see_bucket(), deliver])
-
-    # ------------------------------------------------------------------ reporting
-    def act(self, obs: dict) -> np.ndarray:
-        action = super().act(obs)
-        self.failure_reason = self._why()
-        return action
-
-    def _why(self) -> str | None:
-        """What an episode ending now failed on: the active leaf, and the last failure if any."""
-        tip = self.runner.root.tip()
-        active = f"{tip.name}: {tip.feedback_message}" if tip is not None and tip.feedback_message else \
-            (tip.name if tip is not None else None)
-        last = self.runner.last_failure_message
-        if tip is not None and tip.name == "HoldDelivered":
-            return None if last is None else f"delivered (earlier: {last})"
-        if last is None:
-            return f"in {active}"
-        return last if tip is not None and tip.name == self.runner.last_failure else f"in {active} after {last}"

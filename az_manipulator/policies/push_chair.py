@@ -35,16 +35,13 @@ from __future__ import annotations
 import numpy as np
 import py_trees
 
-from az_manipulator.behavior.leaves import Condition
-from az_manipulator.policies.base import Policy
-from az_manipulator.policies.chair_bucket_leaves import Do
-from az_manipulator.policies.chair_bucket_motion import (HandPose, PostureSolver, arm_joints_only, control_config,
-                                                         mirrored, to_robot)
+from az_manipulator.behavior.leaves import Condition, Do
+from az_manipulator.policies.chair_bucket_motion import HandPose, PostureSolver, mirrored, to_robot
 from az_manipulator.policies.chair_config import PushChairConfig
 from az_manipulator.policies.chair_motions import ChairMotions
-from az_manipulator.policies.chair_perception import chair_cluster, frame_estimate, object_points, seat_estimate
+from az_manipulator.policies.chair_perception import frame_estimate, seat_estimate
 from az_manipulator.policies.chair_tracking import ChairTracker
-from az_manipulator.control.joint_controller import JointController
+from az_manipulator.policies.dual_arm import DualArmPolicy, largest_object, object_points
 
 Sequence = py_trees.composites.Sequence
 Selector = py_trees.composites.Selector
@@ -56,16 +53,14 @@ def load_chair_config(config) -> PushChairConfig:
     return PushChairConfig.load(config or "default")
 
 
-class PushChairPolicy(Policy):
+class PushChairPolicy(DualArmPolicy):
+    TASK, DONE_LEAF, DONE_WORD = "PushChair", "HoldPlaced", "placed"
+
     def __init__(self, env_name: str = "PushChair-v0", config=None):
         self.cfg = load_chair_config(config)
         self.motions = ChairMotions(self)
         self.tracker = ChairTracker(self.cfg.belief, self.cfg.settle.still_steps)
         super().__init__(env_name, self.cfg)
-        if self.task != "PushChair":
-            raise ValueError(f"PushChairPolicy drives PushChair, not {env_name!r}")
-        self.controller = JointController(self.arms, control_config(self.cfg.control.yaw_kp, self.cfg.control.yaw_ki))
-        self.arm_joint_mask = arm_joints_only()
         self.hug_postures = self._solve_hug_postures()
         self.hug_arms: np.ndarray | None = None  # the posture of the current hug (see ChairMotions)
 
@@ -87,7 +82,7 @@ class PushChairPolicy(Policy):
     # ------------------------------------------------------------------ perception
     def perceive(self, obs: dict, q: np.ndarray) -> None:
         p = self.cfg.perception
-        points = chair_cluster(object_points(obs, q[:2], p), p)
+        points = largest_object(object_points(obs, q[:2], p), p)
         # Both views every step: the belief takes its centre from the config's sources only, but
         # the seat seen from above also tells when the chair is between the arms (engaged).
         views = {"frame": frame_estimate(points, q), "seat": seat_estimate(points, q, p)}
@@ -134,21 +129,3 @@ class PushChairPolicy(Policy):
                                                            mo.hold_still("HoldPlaced")])
         place = Selector("PlaceChair", memory=False, children=[placed, attempt, mo.hold_still("GaveUp")])
         return Sequence("PushChair", memory=True, children=[mo.see_chair(), place])
-
-    # ------------------------------------------------------------------ reporting
-    def act(self, obs: dict) -> np.ndarray:
-        action = super().act(obs)
-        self.failure_reason = self._why()
-        return action
-
-    def _why(self) -> str | None:
-        """What an episode ending now failed on: the active leaf, and the last failure if any."""
-        tip = self.runner.root.tip()
-        active = f"{tip.name}: {tip.feedback_message}" if tip is not None and tip.feedback_message else \
-            (tip.name if tip is not None else None)
-        last = self.runner.last_failure_message
-        if tip is not None and tip.name == "HoldPlaced":
-            return None if last is None else f"placed (earlier: {last})"
-        if last is None:
-            return f"in {active}"
-        return last if tip is not None and tip.name == self.runner.last_failure else f"in {active} after {last}"

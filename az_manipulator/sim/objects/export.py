@@ -16,7 +16,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 import trimesh
 
-from .spec import ArticulationSpec, Box, Cylinder, Part, Pose, Sphere
+from .spec import ArticulationSpec, Box, Cylinder, Part, Sphere
 
 PARTNET_BASE_RPY = (1.5708, 0.0, -1.5708)
 
@@ -75,7 +75,6 @@ def export_partnet(spec: ArticulationSpec, out_dir: str | os.PathLike) -> Path:
                 mesh.apply_transform(root_fix)
             fname = f"{names[lk.name]}-{pi}.obj"
             mesh.export(out / "textured_objs" / fname)
-            mu = spec.friction if part.friction is None else part.friction
             if part.visual:
                 lines.append(f'    <visual name={quoteattr(part.name)}><origin xyz="0 0 0"/>'
                              f'<geometry><mesh filename="textured_objs/{fname}"/></geometry></visual>')

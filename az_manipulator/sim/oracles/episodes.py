@@ -1,7 +1,6 @@
 """Playing oracle episodes: shared by ``scripts/run_oracle.py`` and the tests."""
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -10,7 +9,6 @@ import numpy as np
 
 import az_manipulator  # noqa: F401  (registers the tasks)
 
-Z95 = 1.959963984540054
 
 
 @dataclass
@@ -84,14 +82,3 @@ def run_episode(env, oracle, level: int) -> EpisodeResult:
                          open_fraction=float(info["open_fraction"]), behavior_state=oracle.behavior_state,
                          failure_reason=oracle.failure_reason, events=list(oracle.events), phases=phases,
                          wall_s=time.perf_counter() - start, act_ms=act_ms)
-
-
-def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """95 % Wilson score interval of a success rate."""
-    if n == 0:
-        return 0.0, 1.0
-    p = successes / n
-    denom = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
