@@ -62,7 +62,7 @@ carry:
 set_down:
   clearance_m: 0.005
   reached_m: 0.01
-  settle_steps: 3
+  settle_steps: 1                # ticks at the bottom beyond the first before letting go (2 in all)
 release:
   open_steps: 8
   raise_m: 0.08

@@ -1,9 +1,10 @@
-"""Latency of a cabinet policy's ``act()`` over whole episodes, on one core.
+"""Latency of a task policy's ``act()`` over whole episodes, on one core.
 
-    python scripts/bench_act.py --env OpenCabinetDrawer-v0 --config default --levels 0-1
+    python scripts/bench_act.py --env OpenCabinetDrawer-v0 --config default --levels 0-1 --core 0
 
-Prints ``name: value unit`` lines (per stage and overall), the last line a summary. Targets:
-p50 <= 10 ms, p99 <= 60 ms, IK included. The simulator's own step time is not counted.
+Prints ``name: value unit`` lines (per stage and overall), the last line a summary. Targets, IK
+included: cabinet tasks p50 <= 10 ms, p99 <= 60 ms; PushChair and MoveBucket (dual-arm IK)
+p50 <= 15 ms, p99 <= 80 ms. The simulator's own step time is not counted.
 """
 from __future__ import annotations
 
@@ -19,15 +20,18 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from run_cabinet_policy import POLICIES, parse_levels  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from az_manipulator.evaluation.levels import parse_levels  # noqa: E402
+from user_solution import TASK_POLICIES, UserPolicy  # noqa: E402
 
-TARGET_P50_MS, TARGET_P99_MS = 10.0, 60.0
+# (p50, p99) targets in ms, per task: the cabinet issue's and the chair/bucket issue's.
+TARGETS_MS = {"OpenCabinetDrawer-v0": (10.0, 60.0), "OpenCabinetDoor-v0": (10.0, 60.0),
+              "PushChair-v0": (15.0, 80.0), "MoveBucket-v0": (15.0, 80.0)}
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--env", default="OpenCabinetDrawer-v0", choices=sorted(POLICIES))
+    ap.add_argument("--env", default="OpenCabinetDrawer-v0", choices=sorted(TASK_POLICIES))
     ap.add_argument("--config", default="default")
     ap.add_argument("--levels", default="0-1")
     ap.add_argument("--camera", default=None, help="WxH (default: the task's 400x160)")
@@ -44,7 +48,8 @@ def main() -> None:
     if args.camera:
         kwargs["camera_size"] = tuple(int(v) for v in args.camera.lower().split("x"))
     env = gym.make(args.env, **kwargs)
-    policy = POLICIES[args.env](args.env, config=args.config)
+    policy = UserPolicy(args.env, config=args.config)._impl  # the task policy itself: it keeps stage timings
+    target_p50, target_p99 = TARGETS_MS[args.env]
     latencies, successes, levels = [], 0, parse_levels(args.levels)
     stage_totals = {}
     for level in levels:
@@ -78,9 +83,9 @@ def main() -> None:
     print(f"act_max: {ms.max():.2f} ms")
     print(f"act_p50: {p50:.2f} ms")
     print(f"act_p99: {p99:.2f} ms")
-    ok = p50 <= TARGET_P50_MS and p99 <= TARGET_P99_MS
-    print(f"summary: act p50 {p50:.2f} ms (target <= {TARGET_P50_MS:g}), p99 {p99:.2f} ms "
-          f"(target <= {TARGET_P99_MS:g}) over {len(ms)} calls, {len(levels)} episodes: {'PASS' if ok else 'FAIL'}")
+    ok = p50 <= target_p50 and p99 <= target_p99
+    print(f"summary: {args.env} act p50 {p50:.2f} ms (target <= {target_p50:g}), p99 {p99:.2f} ms "
+          f"(target <= {target_p99:g}) over {len(ms)} calls, {len(levels)} episodes: {'PASS' if ok else 'FAIL'}")
 
 
 if __name__ == "__main__":

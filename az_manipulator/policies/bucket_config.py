@@ -79,7 +79,7 @@ class CarryParams:
 class SetDownParams:
     clearance_m: float  # lower until the bucket's bottom is this far above the platform top
     reached_m: float
-    settle_steps: int  # steps holding still at the bottom before letting go
+    settle_steps: int  # steps holding still at the bottom, beyond the first, before letting go
 
 
 @dataclass
