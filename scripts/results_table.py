@@ -10,14 +10,11 @@ worker's one pinned core): the table gives the median episode p50 and the worst 
 from __future__ import annotations
 
 import argparse
-import re
 import sys
 from collections import Counter, defaultdict
 from pathlib import Path
 
-import numpy as np
-
-from az_manipulator.evaluation.metrics import failure_reason, task_summary
+from az_manipulator.evaluation.metrics import act_latency_summary, failure_node, group_by_variant, task_summary
 from az_manipulator.evaluation.results import EpisodeLog
 
 
@@ -31,30 +28,13 @@ def load(dirs: list[Path]) -> list[dict]:
     return records
 
 
-def groups(records: list[dict]) -> dict[tuple, list[dict]]:
-    out: dict[tuple, list[dict]] = defaultdict(list)
-    for r in records:
-        out[(r["env"], r["split"], r.get("config") or "-")].append(r)
-    return dict(sorted(out.items()))
-
-
-def node_of(record: dict) -> str | None:
-    """The tree node a failed episode is tagged by: the first name in its failure reason."""
-    reason = failure_reason(record)
-    if reason is None:
-        return None
-    reason = reason.removeprefix("in ").removeprefix("ended in state ")
-    return re.split(r"[:(]| after ", reason, maxsplit=1)[0].strip().split(" > ")[-1] or reason
-
-
 def success_rows(records: list[dict]) -> list[str]:
     lines = ["| task | split | variant | episodes | success | 95 % CI | act p50 (median episode) | act p99 (worst episode) |",
              "|---|---|---|---|---|---|---|---|"]
-    for (env, split, config), recs in groups(records).items():
+    for (env, split, config), recs in group_by_variant(records).items():
         s = task_summary(recs)
-        lat = [r["act_latency"] for r in recs if r.get("act_latency")]
-        p50 = f"{np.median([x['p50_ms'] for x in lat]):.1f} ms" if lat else "-"
-        p99 = f"{max(x['p99_ms'] for x in lat):.1f} ms" if lat else "-"
+        lat = act_latency_summary(recs)
+        p50, p99 = (f"{lat[0]:.1f} ms", f"{lat[1]:.1f} ms") if lat else ("-", "-")
         lo, hi = s["ci95"]
         lines.append(f"| {env} | {split} | {config} | {s['episodes']} | {s['successes']}/{s['episodes']} = "
                      f"{s['success_rate']:.3f} | [{lo:.3f}, {hi:.3f}] | {p50} | {p99} |")
@@ -63,8 +43,8 @@ def success_rows(records: list[dict]) -> list[str]:
 
 def failure_rows(records: list[dict]) -> list[str]:
     lines = ["| task | split | variant | failed episodes | tree node at the end (count) |", "|---|---|---|---|---|"]
-    for (env, split, config), recs in groups(records).items():
-        nodes = Counter(n for n in map(node_of, recs) if n is not None)
+    for (env, split, config), recs in group_by_variant(records).items():
+        nodes = Counter(n for n in map(failure_node, recs) if n is not None)
         if nodes:
             lines.append(f"| {env} | {split} | {config} | {sum(nodes.values())} | "
                          + ", ".join(f"{n} ({c})" for n, c in nodes.most_common()) + " |")
@@ -73,7 +53,7 @@ def failure_rows(records: list[dict]) -> list[str]:
 
 def per_object_rows(records: list[dict]) -> list[str]:
     lines = ["| task | split | variant | object: successes/episodes |", "|---|---|---|---|"]
-    for (env, split, config), recs in groups(records).items():
+    for (env, split, config), recs in group_by_variant(records).items():
         by = defaultdict(list)
         for r in recs:
             by[r.get("model_id") or "?"].append(bool(r["success"]))

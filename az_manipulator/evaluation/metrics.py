@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import re
 from collections import Counter, defaultdict
 
 Z95 = 1.959963984540054
@@ -66,3 +67,33 @@ def failure_reason(record: dict) -> str | None:
 
 def failure_counts(records: list[dict]) -> Counter:
     return Counter(reason for reason in map(failure_reason, records) if reason is not None)
+
+
+def failure_node(record: dict) -> str | None:
+    """The behavior-tree node a failed episode is tagged by: the node its failure reason names
+    first (the failing node, or the node active at the end), else the error's kind."""
+    reason = failure_reason(record)
+    if reason is None:
+        return None
+    if record.get("error"):
+        return reason.split(":")[0].strip() or "error"
+    reason = reason.removeprefix("in ").removeprefix("ended in state ")
+    return re.split(r"[:(]| after ", reason, maxsplit=1)[0].strip().split(" > ")[-1] or reason
+
+
+def act_latency_summary(records: list[dict]) -> tuple[float, float] | None:
+    """(median episode p50, worst episode p99) of act() in ms, over the episodes that timed it."""
+    lat = [r["act_latency"] for r in records if r.get("act_latency")]
+    if not lat:
+        return None
+    p50s = sorted(x["p50_ms"] for x in lat)
+    mid = len(p50s) // 2
+    median = p50s[mid] if len(p50s) % 2 else (p50s[mid - 1] + p50s[mid]) / 2
+    return median, max(x["p99_ms"] for x in lat)
+
+
+def group_by_variant(records: list[dict]) -> dict[tuple[str, str, str], list[dict]]:
+    groups: dict[tuple[str, str, str], list[dict]] = defaultdict(list)
+    for r in records:
+        groups[(r["env"], r["split"], r.get("config") or "-")].append(r)
+    return dict(sorted(groups.items()))

@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import csv
 import json
+from collections import Counter, defaultdict
 from pathlib import Path
 
-from .metrics import failure_counts, flag_means, group_by_task, task_summary
+from .metrics import (act_latency_summary, failure_node, failure_reason, flag_means, group_by_task, group_by_variant,
+                      task_summary)
 
 CSV_FILE = "eval_results.csv"
 METRICS_FILE = "average_metrics.json"
@@ -66,16 +68,26 @@ def success_table(records: list[dict]) -> str:
         if recs[0].get("config"):
             label += f" [{recs[0]['config']}]"
         lo, hi = s["ci95"]
+        lat = act_latency_summary(recs)
         rows.append([env, split, label, s["episodes"], f"{s['success_rate']:.3f}", f"[{lo:.3f}, {hi:.3f}]",
-                     s["errors"]])
-    return _table(["task", "split", "policy", "episodes", "success", "95% CI (Wilson)", "errors"], rows)
+                     s["errors"], f"{lat[0]:.1f} / {lat[1]:.1f}" if lat else "-"])
+    return _table(["task", "split", "policy", "episodes", "success", "95% CI (Wilson)", "errors",
+                   "act ms p50 / p99 (median / worst episode)"], rows)
 
 
 def failure_table(records: list[dict]) -> str:
+    """Failed episodes per task, split and variant, by the tree node they ended on, with the
+    most common reason given for that node."""
     rows = []
-    for (env, split), recs in group_by_task(records).items():
-        for reason, count in failure_counts(recs).most_common():
-            rows.append([env, split, count, reason])
+    for (env, split, config), recs in group_by_variant(records).items():
+        by_node: dict[str, Counter] = defaultdict(Counter)
+        for r in recs:
+            node = failure_node(r)
+            if node is not None:
+                by_node[node][failure_reason(r)] += 1
+        for node, reasons in sorted(by_node.items(), key=lambda kv: -sum(kv[1].values())):
+            example, _ = reasons.most_common(1)[0]
+            rows.append([env, split, config, sum(reasons.values()), node, example[:100]])
     if not rows:
         return "no failed episodes"
-    return _table(["task", "split", "episodes", "failure reason"], rows)
+    return _table(["task", "split", "variant", "episodes", "tree node", "failure reason (most common)"], rows)
