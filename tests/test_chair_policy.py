@@ -173,9 +173,6 @@ def test_recorded_start_frames_give_a_chair_and_a_hug(policy, path):
 
 
 @pytest.mark.sim
-@pytest.mark.xfail(reason="flaky at the end of the session: on test level 1 the chair moved 0.15 m in 80 steps "
-                          "in some runs and > 0.25 m in others (not yet traced; PushChair issue stays open)",
-                   strict=False)
 def test_chair_moves_towards_the_target_in_the_simulator():
     gym = pytest.importorskip("gymnasium")
     import az_manipulator  # noqa: F401  (registers the tasks)
@@ -185,11 +182,11 @@ def test_chair_moves_towards_the_target_in_the_simulator():
         obs, info = env.reset(seed=3)  # a level where the target lies nearly straight beyond the chair
         start = float(info["dist_to_target"])
         p = PushChairPolicy(ENV)
-        for _ in range(80):
+        for _ in range(100):  # engaged by about step 40, then about 0.27 m per 20 steps
             obs, _, term, trunc, info = env.step(p.act(obs))
             if term or trunc:
                 break
-        assert float(info["dist_to_target"]) < start - 0.25, p.failure_reason
+        assert float(info["dist_to_target"]) < start - 0.3, p.failure_reason
         assert float(info["tilt"]) < 0.05 * np.pi
     finally:
         env.close()
