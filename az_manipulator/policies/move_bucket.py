@@ -68,9 +68,13 @@ class MoveBucketPolicy(DualArmPolicy):
         super().reset()
 
     # ------------------------------------------------------------------ perception
-    def perceive(self, obs: dict, q: np.ndarray) -> None:
+    def object_cloud(self, obs: dict, q: np.ndarray) -> np.ndarray:
+        """The bucket's points this step: the largest object near the base in the camera cloud."""
         p = self.cfg.perception
-        view = bucket_view(largest_object(object_points(obs, q[:2], p), p), p)
+        return largest_object(object_points(obs, q[:2], p), p)
+
+    def perceive(self, obs: dict, q: np.ndarray) -> None:
+        view = bucket_view(self.object_cloud(obs, q), self.cfg.perception)
         self.tracker.update(view, q)
         if view.seen and not self.board.get("bucket_height_m", None):
             # The bucket starts on the floor: its first rim height is its standing height.
