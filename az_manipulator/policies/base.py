@@ -116,3 +116,27 @@ class Policy:
                 # Reported, not hidden: the tree sees ik_result and the log says why; the robot
                 # keeps its previous target instead of jumping to an unverified one.
                 self.failure_reason = f"IK failed for {command.source}: {result.failure}"
+
+
+class MotionsBase:
+    """Base of a policy's leaf builders: shorthands to the policy's config, board and state.
+    Looked up per call, since ``reset()`` makes a new board."""
+
+    def __init__(self, policy):
+        self.p = policy
+
+    @property
+    def cfg(self):
+        return self.p.cfg
+
+    @property
+    def board(self):
+        return self.p.board
+
+    def q(self) -> np.ndarray:
+        return self.board.get("q")
+
+    def held_target(self) -> np.ndarray:
+        """Where the robot was last sent (not where it sagged to): the joint target to keep."""
+        return (self.p.q_target if self.p.q_target is not None else self.q()).copy()
+

@@ -12,6 +12,7 @@ import py_trees
 from scipy.spatial.transform import Rotation
 
 from az_manipulator.behavior.leaves import NEVER, Condition, Do, GuardedAction, MotionCommand
+from az_manipulator.policies.base import MotionsBase
 from az_manipulator.planning.ik import GripperTarget, rotation_angle, vector_angle
 from az_manipulator.policies import cabinet_features as F
 
@@ -22,34 +23,15 @@ IK_FAILURE_STREAK = 6  # a continuous motion whose IK fails this many steps runn
 FINGERS_STILL_M = 5e-4  # finger opening changing less than this a step: the fingers have stopped
 
 
-class CabinetMotions:
+class CabinetMotions(MotionsBase):
     """Leaf builders bound to one policy (its board, scene, kinematics and config)."""
-
-    def __init__(self, policy):
-        self.p = policy
-
-    # ------------------------------------------------------------------ shorthands
-    @property
-    def cfg(self):
-        return self.p.cfg
 
     @property
     def scene(self):
         return self.p.scene  # looked up per call: reset() builds a new scene
 
-    @property
-    def board(self):
-        return self.p.board
-
     def tcp(self) -> np.ndarray:
         return self.board.get("tcp")
-
-    def q(self) -> np.ndarray:
-        return self.board.get("q")
-
-    def q_hold(self) -> np.ndarray:
-        """Where the arm was last sent (not where it sagged to): the joint target to keep."""
-        return (self.p.q_target if self.p.q_target is not None else self.q()).copy()
 
     def target(self, pos, R, axis_only: bool = False, loose: float = 1.0, pos_tol: float | None = None) -> GripperTarget:
         """IK target with the config's tolerances times ``loose`` (``pos_tol`` overrides the position's)."""
@@ -132,7 +114,7 @@ class CabinetMotions:
         state = {}
 
         def start():
-            state["q"] = self.q_hold()
+            state["q"] = self.held_target()
 
         def ready():
             s = self.scene
@@ -259,7 +241,7 @@ class CabinetMotions:
             if self.cfg.motion.grasp_arm_only and base is not None:
                 q = self.arm_target(waypoint, R, base, pos_tol=self.cfg.motion.grasp_pos_tol_m)
                 # An unreachable waypoint keeps the last target (the budget ends a hopeless approach).
-                state["q"] = q if q is not None else state.get("q", self.q_hold())
+                state["q"] = q if q is not None else state.get("q", self.held_target())
                 return self.hold_cmd(name, state["q"], "open")
             return MotionCommand(name, (self.target(waypoint, R, pos_tol=self.cfg.motion.grasp_pos_tol_m),), None,
                                  {SIDE: "open"}, {"movable": self.movable()})
@@ -288,7 +270,7 @@ class CabinetMotions:
 
         def start():
             self.scene.mark_touched()
-            state["q"] = self.q_hold()
+            state["q"] = self.held_target()
             state.pop("prev", None)
 
         node = None
@@ -318,7 +300,7 @@ class CabinetMotions:
         state = {}
 
         def start_open():
-            state["q"] = self.q_hold()
+            state["q"] = self.held_target()
 
         opener = None
         opener = GuardedAction(f"OpenFingers{suffix}", self.board,
@@ -352,7 +334,7 @@ class CabinetMotions:
         state = {}
 
         def start():
-            state["q"] = self.q_hold()
+            state["q"] = self.held_target()
 
         return GuardedAction(name, self.board, lambda: self.hold_cmd(name, state["q"], fingers), lambda: False,
                              NEVER, on_start=start)

@@ -50,7 +50,7 @@ def pull_drawer(mo: CabinetMotions, shared: dict) -> GuardedAction:
     def start():
         X = mo.tcp()
         grasp = shared.get("grasp")
-        state.update(pos=X[:3, 3].copy(), R=grasp[1] if grasp else X[:3, :3].copy(), s=0.0, q0=mo.q_hold(),
+        state.update(pos=X[:3, 3].copy(), R=grasp[1] if grasp else X[:3, :3].copy(), s=0.0, q0=mo.held_target(),
                      open0=mo.scene.progress or 0.0)
 
     def travelled() -> float:
@@ -112,7 +112,7 @@ def swing_door(mo: CabinetMotions, shared: dict, until_rad: float) -> GuardedAct
         pinched = (mo.board.get("finger_width") >= mo.cfg.motion.min_hold_width_m and s.handle is not None
                    and not s.handle.is_round(mo.cfg.handle.round_ratio))
         speed, lead = (d.pinch_speed_rad_s, d.pinch_lead_rad) if pinched else (d.pull_speed_rad_s, d.lead_rad)
-        state.update(theta0=theta0, bearing0=_bearing(X[:3, 3], s.hinge), q0=mo.q_hold(), s=0.0,
+        state.update(theta0=theta0, bearing0=_bearing(X[:3, 3], s.hinge), q0=mo.held_target(), s=0.0,
                      R_closed=F.rot_z(-s.hinge.open_sign * theta0) @ R, cmd=theta0, pinched=pinched, speed=speed,
                      lead=lead)
 
@@ -235,7 +235,7 @@ def push_door(mo: CabinetMotions, suffix: str = "") -> py_trees.behaviour.Behavi
     push = None
 
     def start_push():
-        push_state.update(cmd=mo.scene.progress or state["theta0"], q0=mo.q_hold(), base=mo.q_hold()[0:2].copy())
+        push_state.update(cmd=mo.scene.progress or state["theta0"], q0=mo.held_target(), base=mo.held_target()[0:2].copy())
 
     def push_cmd():
         g = state["geo"]

@@ -9,7 +9,7 @@ import numpy as np
 from az_manipulator.behavior.leaves import NEVER, GuardedAction, MotionCommand
 from az_manipulator.control.joint_controller import JointController
 from az_manipulator.perception.cloud import largest_cluster
-from az_manipulator.policies.base import Policy
+from az_manipulator.policies.base import MotionsBase, Policy
 from az_manipulator.policies.chair_bucket_motion import arm_joints_only, control_config
 
 
@@ -42,27 +42,9 @@ def largest_object(points: np.ndarray, p) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- leaves
-class DualArmMotions:
+class DualArmMotions(MotionsBase):
     """Leaf builders bound to one policy (its board, tracker and config). Subclasses add the
     task's leaves; the tracker is looked up per call, since ``reset()`` makes a new one."""
-
-    def __init__(self, policy):
-        self.p = policy
-
-    @property
-    def cfg(self):
-        return self.p.cfg
-
-    @property
-    def board(self):
-        return self.p.board
-
-    def q(self) -> np.ndarray:
-        return self.board.get("q")
-
-    def held_target(self) -> np.ndarray:
-        """Where the robot was last sent (not where it sagged to): the joint target to keep."""
-        return (self.p.q_target if self.p.q_target is not None else self.q()).copy()
 
     def fingers(self) -> dict:
         """The finger command (side -> "open" | "close") of every joint-target leaf."""

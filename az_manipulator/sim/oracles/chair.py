@@ -18,7 +18,7 @@ from az_manipulator.policies.push_chair import PushChairPolicy
 
 from ..tasks.base import link_pose
 from ..tasks.push_chair import tilt_of
-from .surface import SurfaceSampler
+from .surface import PerfectViewOracle
 
 
 def oracle_config(name: str = "oracle_chair") -> PushChairConfig:
@@ -32,31 +32,17 @@ def oracle_config(name: str = "oracle_chair") -> PushChairConfig:
     return cfg
 
 
-class ChairOracle(PushChairPolicy):
-    """``ChairOracle("PushChair-v0", config="default")``; the evaluator calls
-    ``bind_env(env.unwrapped)`` after each reset. State-only observations are enough."""
+class ChairOracle(PerfectViewOracle, PushChairPolicy):
+    """``ChairOracle("PushChair-v0")``; the evaluator calls ``bind_env(env.unwrapped)`` after
+    each reset. State-only observations are enough. ``config`` names an oracle config file."""
 
-    requires_privileged_env = True
-    obs_mode = "agent"
-    is_placeholder = False
+    OBJECT_ATTR = "chair"
 
     def __init__(self, env_name: str = "PushChair-v0", config=None):
-        self.env = None
-        self.sampler: SurfaceSampler | None = None
         super().__init__(env_name, oracle_config(config or "oracle_chair"))
 
-    def bind_env(self, env) -> None:
-        self.env = getattr(env, "unwrapped", env)
-        self.sampler = SurfaceSampler(self.env.chair)  # the chair may be a new model each episode
-
-    def reset(self) -> None:
-        super().reset()
-        self._checked = True  # an "agent" observation: no cloud to check
-
     def perceive(self, obs: dict, q: np.ndarray) -> None:
-        if self.env is None or self.sampler is None:
-            raise RuntimeError("ChairOracle needs bind_env(env.unwrapped) before act()")
-        points = self.sampler.world()
+        points = self.object_surface()
         pose = self.env.chair_pose()
         centre = np.asarray(pose.p[:2], float)
         near = _near_and_rear(points, q)

@@ -90,3 +90,34 @@ def _area(shape) -> float:
     v = np.asarray(shape.vertices, float) * np.asarray(shape.scale, float)
     ext = v.max(axis=0) - v.min(axis=0)
     return 2 * (ext[0] * ext[1] + ext[1] * ext[2] + ext[0] * ext[2])
+
+
+class PerfectViewOracle:
+    """Mixin that turns a task policy into a privileged oracle over ``OBJECT_ATTR`` (the env's
+    articulation it watches): the evaluator hands it the env with ``bind_env``, it runs on
+    state-only observations, and :meth:`object_surface` gives the object's sampled surface.
+    Put it before the policy class in the bases."""
+
+    requires_privileged_env = True
+    obs_mode = "agent"
+    is_placeholder = False
+    OBJECT_ATTR = ""
+
+    def __init__(self, env_name: str, config=None):
+        self.env = None
+        self.sampler: SurfaceSampler | None = None
+        super().__init__(env_name, config)
+
+    def bind_env(self, env) -> None:
+        self.env = getattr(env, "unwrapped", env)
+        self.sampler = SurfaceSampler(getattr(self.env, self.OBJECT_ATTR))  # a new model may load each episode
+
+    def reset(self) -> None:
+        super().reset()
+        self._checked = True  # an "agent" observation: no cloud to check
+
+    def object_surface(self) -> np.ndarray:
+        if self.env is None or self.sampler is None:
+            raise RuntimeError(f"{type(self).__name__} needs bind_env(env.unwrapped) before act()")
+        return self.sampler.world()
+
