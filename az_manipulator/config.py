@@ -74,3 +74,15 @@ def _dataclass_in(hint) -> type | None:
             if dataclasses.is_dataclass(arg):
                 return arg
     return None
+
+
+POLICY_VARIANTS = ("default", "paper")  # every task policy comes as these configs/<Task>_<variant>.yaml
+
+
+def load_policy_variant(cls: type[T], task: str, variant: str, what: str) -> T:
+    """``configs/<task>_<variant>.yaml`` into ``cls``; a clear error naming ``what`` (the
+    policy) for a variant that does not exist."""
+    if variant not in POLICY_VARIANTS:
+        raise ValueError(f"{what} policy variant must be one of {POLICY_VARIANTS}, got {variant!r}")
+    return load_config(cls, f"{task}_{variant}")
+

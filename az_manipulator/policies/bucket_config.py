@@ -4,10 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from az_manipulator.config import load_config
+from az_manipulator.config import load_policy_variant
 from az_manipulator.policies.bucket_perception import BucketPerceptionParams
 
-VARIANTS = ("default", "paper")
 
 
 @dataclass
@@ -136,6 +135,4 @@ class MoveBucketConfig:
 
     @classmethod
     def load(cls, variant: str = "default") -> "MoveBucketConfig":
-        if variant not in VARIANTS:
-            raise ValueError(f"MoveBucket policy variant must be one of {VARIANTS}, got {variant!r}")
-        return load_config(cls, f"MoveBucket_{variant}")
+        return load_policy_variant(cls, "MoveBucket", variant, "MoveBucket")

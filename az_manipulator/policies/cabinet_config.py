@@ -4,9 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from az_manipulator.config import load_config
+from az_manipulator.config import load_policy_variant
 
-VARIANTS = ("default", "paper")
 
 
 @dataclass
@@ -124,9 +123,7 @@ class CabinetPolicyConfig:
 
     @classmethod
     def load(cls, task: str, variant: str = "default") -> "CabinetPolicyConfig":
-        if variant not in VARIANTS:
-            raise ValueError(f"cabinet policy variant must be one of {VARIANTS}, got {variant!r}")
-        cfg = load_config(cls, f"{task}_{variant}")
+        cfg = load_policy_variant(cls, task, variant, "cabinet")
         need = "drawer" if task == "OpenCabinetDrawer" else "door"
         if getattr(cfg, need) is None:
             raise ValueError(f"configs/{task}_{variant}.yaml lacks the {need!r} section")

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from az_manipulator.config import load_config
+from az_manipulator.config import load_policy_variant
 from az_manipulator.policies.chair_perception import ChairPerceptionParams
 
-VARIANTS = ("default", "paper")
 
 
 @dataclass
@@ -134,6 +133,4 @@ class PushChairConfig:
 
     @classmethod
     def load(cls, variant: str = "default") -> "PushChairConfig":
-        if variant not in VARIANTS:
-            raise ValueError(f"PushChair policy variant must be one of {VARIANTS}, got {variant!r}")
-        return load_config(cls, f"PushChair_{variant}")
+        return load_policy_variant(cls, "PushChair", variant, "PushChair")
