@@ -21,6 +21,11 @@ cost_weights:
 target_cost:
   position_per_m2: 300.0
   rotation: 1000.0        # times (1 - cos angle); stiffer pulls cost solve time
+# SNOPT may return a feasible start unchanged although the pull to the target is far from met;
+# such an answer (still this fraction of the tolerance off) is solved again with tighter bounds.
+stuck_retry:
+  min_error_fraction: 0.25
+  tol_scale: 0.25
 snopt:
   major_iterations_limit: 200
   major_feasibility_tolerance: 1.0e-6

@@ -1,5 +1,6 @@
 """Drake kinematics of the mobile panda: joint mapping, FK against hand-computed transforms, IK."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -242,3 +243,15 @@ def test_stripped_urdf_has_no_meshes(single):
     from az_manipulator.planning.robot_model import drake_urdf
     text = drake_urdf("dual").read_text()
     assert "filename=" not in text and "<mimic" not in text and "<visual" not in text
+
+
+def test_a_solve_stuck_at_its_start_is_solved_again():
+    """Recorded from a door swing (test level 38, step 136): SNOPT returned the start itself,
+    1 cm off on a 2 cm tolerance, every step, and the door stalled at 1.15 rad."""
+    case = np.load(Path(__file__).parent / "data" / "ik_stalled_door_swing.npz")
+    kin = RobotKinematics("single")
+    target = GripperTarget("right", case["position"], case["rotation"], float(case["pos_tol"]), float(case["rot_tol"]))
+    r = kin.solve_ik(case["q"], [target], movable=case["movable"])
+    assert r.success, r.failure
+    assert r.errors["right"]["pos_m"] < kin.config.stuck_retry.min_error_fraction * float(case["pos_tol"])
+    assert not np.allclose(r.q, case["q"])

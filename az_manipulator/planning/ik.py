@@ -58,6 +58,12 @@ class IpoptConfig:
 
 
 @dataclass
+class StuckRetryConfig:
+    min_error_fraction: float  # a solve that returned its own start this far (of tol) off the target ...
+    tol_scale: float  # ... is solved again with the tolerances shrunk by this factor
+
+
+@dataclass
 class IKConfig:
     solver: str
     default_pos_tol_m: float
@@ -69,6 +75,7 @@ class IKConfig:
     target_cost: TargetCostWeights
     snopt: SnoptConfig
     ipopt: IpoptConfig
+    stuck_retry: StuckRetryConfig
 
     @classmethod
     def load(cls, name: str = "ik") -> "IKConfig":
@@ -209,24 +216,18 @@ class RobotKinematics:
         movable[self._finger_idx] = False
         d_min = self.config.body_distance.min_distance_m if min_body_distance is None else min_body_distance
         lower, upper = self._bounds(q_current, movable)
-
-        # The program evaluates its constraints in our one context rather than allocating its own.
-        ik = InverseKinematics(self.model.plant, self.model.context, with_joint_limits=False)
-        prog, q_var = ik.get_mutable_prog(), ik.q()
-        prog.AddBoundingBoxConstraint(self.model.to_drake(lower), self.model.to_drake(upper), q_var)
-        for t in targets:
-            self._add_target(ik, t)
-        if d_min > 0:
-            for s in {t.side for t in targets}:
-                ik.AddPointToPointDistanceConstraint(self.model.tcp_frames[s], np.zeros(3), self._body_frame,
-                                                     self._body_offset, d_min + 1e-4, 1e3)
-        q_ref = self.model.to_drake(q_current)
-        prog.AddQuadraticErrorCost(np.diag(self.model.to_drake(self._weights)), q_ref, q_var)
-
         guess = self.last_solution if warm_start == "last" and self.last_solution is not None else q_current
         guess = np.clip(guess, lower, upper)
-        result = self._solver.Solve(prog, self.model.to_drake(guess), self._options)
-        q_sol = self.model.from_drake(result.GetSolution(q_var)) if result.get_x_val().size else None
+        q_sol, result = self._solve(q_current, guess, targets, d_min, lower, upper, 1.0)
+        retry = self.config.stuck_retry
+        if q_sol is not None and np.allclose(q_sol, guess, atol=1e-9) and \
+                self._worst_pos_fraction(q_sol, targets) > retry.min_error_fraction:
+            # SNOPT may declare a feasible starting point optimal although the pull towards the
+            # target is far from met (seen: 1 cm off on a 2 cm tolerance, every step, so a
+            # swinging door stalled). Tighter bounds make the start infeasible: it must move.
+            q_tight, r_tight = self._solve(q_current, guess, targets, d_min, lower, upper, retry.tol_scale)
+            if q_tight is not None and not self.check(q_tight, targets, d_min, lower, upper)[0]:
+                q_sol, result = q_tight, r_tight
 
         if q_sol is None or not np.all(np.isfinite(q_sol)):
             status = result.get_solution_result().name
@@ -242,6 +243,30 @@ class RobotKinematics:
             self.last_solution = q_sol
         failure = None if ok else f"solver status {status}; " + "; ".join(violations)
         return IKResult(ok, q_sol if ok else None, failure, time.perf_counter() - t0, errors, status)
+
+    def _solve(self, q_current: np.ndarray, guess: np.ndarray, targets: list[GripperTarget], d_min: float,
+               lower: np.ndarray, upper: np.ndarray, tol_scale: float):
+        """One solve; the targets' tolerances times ``tol_scale``. Returns (q or None, result)."""
+        # The program evaluates its constraints in our one context rather than allocating its own.
+        ik = InverseKinematics(self.model.plant, self.model.context, with_joint_limits=False)
+        prog, q_var = ik.get_mutable_prog(), ik.q()
+        prog.AddBoundingBoxConstraint(self.model.to_drake(lower), self.model.to_drake(upper), q_var)
+        for t in targets:
+            self._add_target(ik, t, tol_scale)
+        if d_min > 0:
+            for s in {t.side for t in targets}:
+                ik.AddPointToPointDistanceConstraint(self.model.tcp_frames[s], np.zeros(3), self._body_frame,
+                                                     self._body_offset, d_min + 1e-4, 1e3)
+        q_ref = self.model.to_drake(q_current)
+        prog.AddQuadraticErrorCost(np.diag(self.model.to_drake(self._weights)), q_ref, q_var)
+        result = self._solver.Solve(prog, self.model.to_drake(guess), self._options)
+        q_sol = self.model.from_drake(result.GetSolution(q_var)) if result.get_x_val().size else None
+        return q_sol, result
+
+    def _worst_pos_fraction(self, q: np.ndarray, targets: list[GripperTarget]) -> float:
+        """The largest TCP position error as a fraction of its target's tolerance."""
+        poses = self.model.forward(q)
+        return max(float(np.linalg.norm(poses[tcp_link(t.side)][:3, 3] - t.position)) / self._tols(t)[0] for t in targets)
 
     def check(self, q: np.ndarray, targets: list[GripperTarget], d_min: float, lower: np.ndarray,
               upper: np.ndarray) -> tuple[list[str], dict]:
@@ -292,11 +317,11 @@ class RobotKinematics:
         lower[~movable], upper[~movable] = q_current[~movable], q_current[~movable]
         return lower, upper
 
-    def _add_target(self, ik: InverseKinematics, t: GripperTarget) -> None:
+    def _add_target(self, ik: InverseKinematics, t: GripperTarget, tol_scale: float = 1.0) -> None:
         frame = self.model.tcp_frames[t.side]
         world = self.model.plant.world_frame()
         pos_tol, rot_tol = self._tols(t)
-        margin = self.config.solver_tol_margin
+        margin = self.config.solver_tol_margin * tol_scale
         half = pos_tol * margin / math.sqrt(3.0)  # a box inside the tolerance ball
         p = np.asarray(t.position, float)
         ik.AddPositionConstraint(frame, np.zeros(3), world, p - half, p + half)
