@@ -1,14 +1,16 @@
-"""Run the PushChair or MoveBucket policy on a few levels and print what happened in each episode.
+"""Run a task policy on a few levels and print what happened in each episode.
 
-    python scripts/run_dual_arm_policy.py --env PushChair-v0 --split test --levels 0-9
-    python scripts/run_dual_arm_policy.py --env MoveBucket-v0 --levels 3,7 --config paper \
-        --camera-size 200x80 --trace
+    python scripts/run_policy.py --env OpenCabinetDrawer-v0 --levels 0-9
+    python scripts/run_policy.py --env OpenCabinetDoor-v0 --levels 3,7 --camera-size 200x80 --trace
+    python scripts/run_policy.py --env PushChair-v0 --split test --levels 0-9
+    python scripts/run_policy.py --env MoveBucket-v0 --levels 3,7 --config paper --json out.json
 
-Per episode: success, steps, the task's final info (distance to the target, tilt, ball in the
-bucket, ...), the behavior tree's active path, the failure reason, and act() latency (p50/p99,
-IK included; the simulator's own step time is not counted). For our own iteration only; the
-evaluator (az_manipulator/evaluation) gives the official numbers. The camera size defaults to the
-task's 400x160; smaller images change what the policy sees, so report the size with any number.
+Per episode: success, steps, the task's final info (opening; or distance to the target, tilt,
+ball in the bucket, ...), the behavior tree's active path, the failure reason, and act() latency
+(p50/p99, IK included; the simulator's own step time is not counted). For our own iteration
+only; the evaluator (az_manipulator/evaluation) gives the official numbers. The camera size
+defaults to the task's 400x160; smaller images change what the policy sees, so report the size
+with any number.
 """
 from __future__ import annotations
 
@@ -23,11 +25,14 @@ import numpy as np
 import az_manipulator  # noqa: F401  (registers the tasks)
 from az_manipulator.evaluation.levels import parse_levels
 
-POLICIES = {"PushChair-v0": "az_manipulator.policies.push_chair:PushChairPolicy",
+POLICIES = {"OpenCabinetDrawer-v0": "az_manipulator.policies.open_cabinet:OpenCabinetDrawerPolicy",
+            "OpenCabinetDoor-v0": "az_manipulator.policies.open_cabinet:OpenCabinetDoorPolicy",
+            "PushChair-v0": "az_manipulator.policies.push_chair:PushChairPolicy",
             "MoveBucket-v0": "az_manipulator.policies.move_bucket:MoveBucketPolicy"}
-SCALAR_INFO = ("dist_to_target", "tilt")
+SCALAR_INFO = ("open_fraction", "target_qpos", "dist_to_target", "tilt")
 FLAG_INFO = ("chair_close_to_target", "chair_standing", "chair_static", "ball_in_bucket", "bucket_close_to_target",
              "bucket_standing", "bucket_static")
+TRACE_INFO = ("open_fraction", "dist_to_target")  # the one number a trace line shows, the first present
 
 
 def policy_class(env_name: str):
@@ -37,6 +42,12 @@ def policy_class(env_name: str):
 
 def _value(v):
     return v.item() if hasattr(v, "item") else v
+
+
+def _trace_line(steps: int, info: dict, state: str) -> str:
+    key = next((k for k in TRACE_INFO if k in info), None)
+    shown = f"{key} {float(_value(info[key])):.3f}" if key else ""
+    return f"    step {steps:3d} {shown}  {state}"
 
 
 def run_episode(env, policy, level: int, trace: bool) -> dict:
@@ -52,8 +63,7 @@ def run_episode(env, policy, level: int, trace: bool) -> dict:
         steps += 1
         if trace and policy.behavior_state != state:
             state = policy.behavior_state
-            dist = float(_value(info.get("dist_to_target", np.nan)))
-            print(f"    step {steps:3d} dist {dist:.3f}  {state}", flush=True)
+            print(_trace_line(steps, info, state), flush=True)
     ms = np.array(latencies) * 1000
     result = dict(level=level, model=getattr(env.unwrapped, "model_id", None), success=bool(_value(info["success"])),
                   steps=steps, state=policy.behavior_state, failure=policy.failure_reason,
@@ -69,7 +79,7 @@ def run_episode(env, policy, level: int, trace: bool) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--env", default="PushChair-v0", choices=sorted(POLICIES))
+    ap.add_argument("--env", default="OpenCabinetDrawer-v0", choices=sorted(POLICIES))
     ap.add_argument("--config", default="default", help="policy variant: default | paper")
     ap.add_argument("--levels", default="0-4", help="e.g. 0-9 or 3,7")
     ap.add_argument("--split", default="test", choices=("train", "test"))
@@ -80,7 +90,10 @@ def main() -> None:
 
     kwargs = {"split": args.split}
     if args.camera_size:
-        kwargs["camera_size"] = tuple(int(v) for v in args.camera_size.lower().split("x"))
+        try:
+            kwargs["camera_size"] = tuple(int(v) for v in args.camera_size.lower().split("x"))
+        except ValueError:
+            ap.error(f"--camera-size must be WxH, e.g. 200x80, got {args.camera_size!r}")
     env = gym.make(args.env, **kwargs)
     policy = policy_class(args.env)(args.env, config=args.config)
     results = []
@@ -97,10 +110,10 @@ def main() -> None:
             json.dump(results, f, indent=1)
     n = len(results)
     rate = np.mean([r["success"] for r in results]) if n else float("nan")
-    all_ms = [r["p50_ms"] for r in results]
+    p50s = [r["p50_ms"] for r in results]
     print(f"success_rate: {rate:.3f} ({sum(r['success'] for r in results)}/{n}) env {args.env} split {args.split} "
-          f"config {args.config} camera {args.camera_size or '400x160'}; act p50 median {np.median(all_ms):.1f} ms, "
-          f"p99 max {max(r['p99_ms'] for r in results):.1f} ms")
+          f"config {args.config} camera {args.camera_size or '400x160'}; act p50 median "
+          f"{np.median(p50s) if n else float('nan'):.1f} ms, p99 max {max((r['p99_ms'] for r in results), default=float('nan')):.1f} ms")
 
 
 if __name__ == "__main__":
