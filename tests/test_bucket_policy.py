@@ -4,7 +4,8 @@ import numpy as np
 import py_trees
 import pytest
 
-from az_manipulator.obs_format import ObservationError, agent_layout
+import obs_builders
+from az_manipulator.obs_format import ObservationError
 from az_manipulator.perception.fixtures import fixture_paths, load_fixture
 from az_manipulator.policies.bucket_config import MoveBucketConfig
 from az_manipulator.policies.bucket_perception import BucketView, bucket_view
@@ -16,14 +17,9 @@ START_Q = np.r_[0.5, np.tile(np.r_[[0, 0, 0, -1.5, 0, 3, 0.78], 0.02, 0.02], 2)]
 
 
 def agent_vector(base=(-1.1, -0.96, 1.33), height=0.5) -> np.ndarray:
-    lay = agent_layout("dual")
-    agent = np.zeros(lay["_size"].stop, np.float32)
-    agent[lay["base_xy"]] = base[:2]
-    agent[lay["base_yaw"]] = base[2]
     q = START_Q.copy()
     q[0] = height
-    agent[lay["other_qpos"]] = q
-    return agent
+    return obs_builders.agent_vector("dual", base, q)
 
 
 def cloud(points: np.ndarray) -> dict:

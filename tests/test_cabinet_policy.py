@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from az_manipulator.behavior import render_tree
-from az_manipulator.obs_format import ObservationError, agent_layout
+import obs_builders
+from az_manipulator.obs_format import ObservationError
 from az_manipulator.policies import cabinet_features as F
 from az_manipulator.policies.cabinet_config import CabinetPolicyConfig
 from az_manipulator.policies.open_cabinet import OpenCabinetDoorPolicy, OpenCabinetDrawerPolicy
@@ -13,12 +14,7 @@ START_Q = np.r_[1e-4, [0, 0, 0, -1.5, 0, 3, 0.78], 0.02, 0.02]  # height, arm, f
 
 
 def agent_vector(base=(-1.6, 0.8, 0.0)) -> np.ndarray:
-    lay = agent_layout("single")
-    agent = np.zeros(lay["_size"].stop, np.float32)
-    agent[lay["base_xy"]] = base[:2]
-    agent[lay["base_yaw"]] = base[2]
-    agent[lay["other_qpos"]] = START_Q
-    return agent
+    return obs_builders.agent_vector("single", base, START_Q)
 
 
 def front_points(rng, x=-0.25, y=(-0.3, 0.3), z=(0.3, 0.6), n=400) -> np.ndarray:

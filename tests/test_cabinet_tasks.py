@@ -4,6 +4,7 @@ import pytest
 import gymnasium as gym
 
 import az_manipulator  # noqa: F401  (registers the tasks)
+from task_checks import assert_random_actions_never_succeed
 from az_manipulator import obs_format
 from az_manipulator.sim import contract as C
 from az_manipulator.sim.objects import splits
@@ -183,15 +184,8 @@ def test_same_level_same_episode():
 
 def test_random_policy_never_succeeds():
     env = gym.make("OpenCabinetDrawer-v0", obs_mode="agent", split="test")
-    rng = np.random.default_rng(0)
     try:
-        for level in range(3):
-            env.reset(seed=level)
-            done = False
-            while not done:
-                _, _, terminated, truncated, info = env.step(rng.uniform(-1, 1, 13).astype(np.float32))
-                assert not info["success"]
-                done = terminated or truncated
+        assert_random_actions_never_succeed(env, seed=0, levels=3)
     finally:
         env.close()
 

@@ -4,7 +4,8 @@ import numpy as np
 import py_trees
 import pytest
 
-from az_manipulator.obs_format import ObservationError, agent_layout
+import obs_builders
+from az_manipulator.obs_format import ObservationError
 from az_manipulator.perception.fixtures import fixture_paths, load_fixture
 from az_manipulator.policies.chair_bucket_motion import (heading, speed_towards, to_robot, to_world, velocity_target,
                                                          yaw_target)
@@ -20,12 +21,7 @@ START_Q = np.r_[0.9, np.tile(np.r_[[0, 0, 0, -1.5, 0, 3, 0.78], 0.02, 0.02], 2)]
 
 
 def agent_vector(base=(-1.9, 0.25, -0.4)) -> np.ndarray:
-    lay = agent_layout("dual")
-    agent = np.zeros(lay["_size"].stop, np.float32)
-    agent[lay["base_xy"]] = base[:2]
-    agent[lay["base_yaw"]] = base[2]
-    agent[lay["other_qpos"]] = START_Q
-    return agent
+    return obs_builders.agent_vector("dual", base, START_Q)
 
 
 def cloud(points: np.ndarray, robot: np.ndarray | None = None) -> dict:

@@ -5,6 +5,7 @@ import gymnasium as gym
 import sapien
 
 import az_manipulator  # noqa: F401  (registers the tasks)
+from task_checks import assert_levels_draw_split_models, assert_random_actions_never_succeed
 from az_manipulator import obs_format
 from az_manipulator.sim import contract as C
 from az_manipulator.sim.objects import dual_arm_splits as reg
@@ -166,22 +167,13 @@ def test_same_level_same_episode(env):
 
 
 def test_random_policy_never_succeeds(env):
-    rng = np.random.default_rng(0)
-    for level in range(2):
-        env.reset(seed=level)
-        done = False
-        while not done:
-            _, _, terminated, truncated, info = env.step(rng.uniform(-1, 1, 22).astype(np.float32))
-            assert not info["success"]
-            done = terminated or truncated
+    assert_random_actions_never_succeed(env, seed=0, levels=2)
 
 
 def test_levels_pick_models_of_the_split_and_a_fixed_model_sticks():
     e = gym.make(ENV_ID, obs_mode="agent", split="test")
     try:
-        test_ids = {m.model_id for m in reg.chair_models("test")}
-        seen = {e.unwrapped._plan_level(level)["entry"].model_id for level in range(60)}
-        assert seen <= test_ids and len(seen) >= 6
+        assert_levels_draw_split_models(e, {m.model_id for m in reg.chair_models("test")})
     finally:
         e.close()
     e = gym.make(ENV_ID, obs_mode="agent", model_id="chair-train-007")
