@@ -85,4 +85,3 @@ def load_policy_variant(cls: type[T], task: str, variant: str, what: str) -> T:
     if variant not in POLICY_VARIANTS:
         raise ValueError(f"{what} policy variant must be one of {POLICY_VARIANTS}, got {variant!r}")
     return load_config(cls, f"{task}_{variant}")
-

@@ -1,4 +1,4 @@
-"""Checks every task's simulator tests share (imported by tests/test_*_tasks-style files)."""
+"""Checks the simulator tests of every task share (test_cabinet_tasks, test_push_chair, test_move_bucket)."""
 import numpy as np
 
 

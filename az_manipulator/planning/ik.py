@@ -219,16 +219,6 @@ class RobotKinematics:
         guess = self.last_solution if warm_start == "last" and self.last_solution is not None else q_current
         guess = np.clip(guess, lower, upper)
         q_sol, result = self._solve(q_current, guess, targets, d_min, lower, upper, 1.0)
-        retry = self.config.stuck_retry
-        if q_sol is not None and np.allclose(q_sol, guess, atol=1e-9) and \
-                self._worst_pos_fraction(q_sol, targets) > retry.min_error_fraction:
-            # SNOPT may declare a feasible starting point optimal although the pull towards the
-            # target is far from met (seen: 1 cm off on a 2 cm tolerance, every step, so a
-            # swinging door stalled). Tighter bounds make the start infeasible: it must move.
-            q_tight, r_tight = self._solve(q_current, guess, targets, d_min, lower, upper, retry.tol_scale)
-            if q_tight is not None and not self.check(q_tight, targets, d_min, lower, upper)[0]:
-                q_sol, result = q_tight, r_tight
-
         if q_sol is None or not np.all(np.isfinite(q_sol)):
             status = result.get_solution_result().name
             return IKResult(False, None, f"solver status {status}: no finite solution", time.perf_counter() - t0,
@@ -237,6 +227,17 @@ class RobotKinematics:
         # a solver "success" outside tolerance fails, and an iterate that meets every
         # tolerance is usable even if the solver stopped short of optimality.
         violations, errors = self.check(q_sol, targets, d_min, lower, upper)
+        retry = self.config.stuck_retry
+        if np.allclose(q_sol, guess, atol=1e-9) and \
+                max(errors[t.side]["pos_m"] / self._tols(t)[0] for t in targets) > retry.min_error_fraction:
+            # SNOPT may declare a feasible starting point optimal although the pull towards the
+            # target is far from met (seen: 1 cm off on a 2 cm tolerance, every step, so a
+            # swinging door stalled). Tighter bounds make the start infeasible: it must move.
+            q_tight, r_tight = self._solve(q_current, guess, targets, d_min, lower, upper, retry.tol_scale)
+            if q_tight is not None and np.all(np.isfinite(q_tight)):
+                v_tight, e_tight = self.check(q_tight, targets, d_min, lower, upper)
+                if not v_tight:
+                    q_sol, result, violations, errors = q_tight, r_tight, v_tight, e_tight
         status = result.get_solution_result().name
         ok = not violations
         if ok:
@@ -262,11 +263,6 @@ class RobotKinematics:
         result = self._solver.Solve(prog, self.model.to_drake(guess), self._options)
         q_sol = self.model.from_drake(result.GetSolution(q_var)) if result.get_x_val().size else None
         return q_sol, result
-
-    def _worst_pos_fraction(self, q: np.ndarray, targets: list[GripperTarget]) -> float:
-        """The largest TCP position error as a fraction of its target's tolerance."""
-        poses = self.model.forward(q)
-        return max(float(np.linalg.norm(poses[tcp_link(t.side)][:3, 3] - t.position)) / self._tols(t)[0] for t in targets)
 
     def check(self, q: np.ndarray, targets: list[GripperTarget], d_min: float, lower: np.ndarray,
               upper: np.ndarray) -> tuple[list[str], dict]:

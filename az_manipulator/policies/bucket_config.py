@@ -8,7 +8,6 @@ from az_manipulator.config import load_policy_variant
 from az_manipulator.policies.bucket_perception import BucketPerceptionParams
 
 
-
 @dataclass
 class BucketBelief:
     smoothing: float  # new estimate weight in the running mean

@@ -7,7 +7,6 @@ from dataclasses import dataclass
 from az_manipulator.config import load_policy_variant
 
 
-
 @dataclass
 class HandlePerception:
     min_points: int  # merge handle points until this many ...

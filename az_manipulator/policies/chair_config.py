@@ -8,7 +8,6 @@ from az_manipulator.config import load_policy_variant
 from az_manipulator.policies.chair_perception import ChairPerceptionParams
 
 
-
 @dataclass
 class ChairBelief:
     """How the per-step estimates become one chair position."""
