@@ -14,6 +14,7 @@ import signal
 import sys
 from pathlib import Path
 
+from ..sim.objects.sources import ObjectSourceError, check_object_source
 from .envs import SPLITS, EnvSpecError, check_env_id, expand_env_args, short_name
 from .levels import LevelSpecError, parse_levels, read_level_file
 from .policy_loading import PolicyFactory, PolicySpecError
@@ -37,7 +38,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog=PROG, description="Evaluate a policy over levels of the challenge tasks.")
     p.add_argument("--env", nargs="+", required=True, metavar="ID",
                    help="env ids (OpenCabinetDrawer-v0 ...), comma- or space-separated, or 'all'")
-    p.add_argument("--split", choices=SPLITS, default="train", help="object split (default train)")
+    p.add_argument("--split", choices=SPLITS, default="train",
+                   help="split of the procedural objects (default train); ignored with other --objects")
+    p.add_argument("--objects", default="procedural", metavar="SOURCE",
+                   help="procedural (default: our generated objects), maniskill (the original challenge's "
+                        "training objects from ManiSkill3's download in $MS_ASSET_DIR), or a folder DIR of "
+                        "PartNet-Mobility model folders: then every level runs on every model")
+    p.add_argument("--object-scale", type=_positive_scale, default=None, metavar="S",
+                   help="scale of real models (default: the original challenge's mean scale of the task, "
+                        "or each maniskill model's own)")
     lv = p.add_mutually_exclusive_group()
     lv.add_argument("--levels", default=None, help="levels, e.g. 0-99 or 3,5,7-9 (default 0-99)")
     lv.add_argument("--level-list", metavar="FILE", help="file of levels/ranges, one or more a line")
@@ -75,6 +84,16 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _positive_scale(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive scale such as 0.5, got {text!r}")
+    return value
+
+
 def _camera_size(text: str) -> tuple[int, int]:
     m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
     if not m or min(int(m.group(1)), int(m.group(2))) < 1:
@@ -94,7 +113,9 @@ def options_from_args(args):
         factory.check(short_name(env_id))
         if args.config is not None:
             find_variant(args.config, env_id)
+    objects = check_object_source(args.objects, envs, args.object_scale)
     return EvalOptions(envs=envs, split=args.split, levels=levels, out_dir=Path(args.out), policy=args.policy,
+                       objects=objects, object_scale=args.object_scale,
                        config=args.config, workers=args.workers, backend=args.backend, ray_address=args.ray_address,
                        record_video=args.record_video, episode_timeout_s=args.episode_timeout,
                        camera_size=args.camera_size, progress=not args.no_progress)
@@ -111,10 +132,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         opts = options_from_args(args)
-    except (BadInput, EnvSpecError, LevelSpecError, PolicySpecError, VariantError) as err:
+    except (BadInput, EnvSpecError, LevelSpecError, PolicySpecError, VariantError, ObjectSourceError) as err:
         print(f"{PROG}: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    from .report import failure_table, success_table
+    from .report import failure_table, model_table, success_table
     from .runner import BackendStartError, run_evaluation
 
     previous = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
@@ -133,6 +154,9 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print(failure_table(outcome.records))
     print()
+    if any(r.get("model") for r in outcome.records):
+        print(model_table(outcome.records))
+        print()
     print(f"results: {outcome.files['episodes']}, {outcome.files['csv']}, {outcome.files['metrics']}")
     return EXIT_INTERRUPTED if outcome.interrupted else 0
 

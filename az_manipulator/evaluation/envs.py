@@ -68,12 +68,20 @@ def check_env_id(env_id: str) -> None:
             raise EnvSpecError(f"env {env_id!r} is registered but its task module {module!r} does not exist yet")
 
 
-def make_env(env_id: str, split: str, obs_mode: str, camera_size: tuple[int, int] | None, render: bool):
+def make_env(env_id: str, split: str, obs_mode: str, camera_size: tuple[int, int] | None, render: bool,
+             objects: str | None = None, object_scale: float | None = None):
+    """The env of one task; ``objects`` other than procedural replace the split (real models)."""
     import gymnasium as gym
 
     if ":" in env_id:
         importlib.import_module(env_id.split(":", 1)[0])
-    kwargs = dict(split=split, obs_mode=obs_mode)
+    kwargs = dict(obs_mode=obs_mode)
+    if objects in (None, "procedural"):
+        kwargs["split"] = split
+    else:
+        kwargs["objects"] = objects
+        if object_scale is not None:
+            kwargs["object_scale"] = object_scale
     if camera_size is not None:
         kwargs["camera_size"] = tuple(camera_size)
     if render and obs_mode == "agent":  # point-cloud envs render anyway

@@ -20,6 +20,7 @@ DEFAULT_MAX_STEPS = 200  # the contract; the env's TimeLimit normally ends the e
 BOOKKEEPING_KEYS = ("elapsed_steps", "level", "model_id", "target_index", "reconfigure")
 
 SIMULATOR_PHASES = ("env_reset", "env_step")
+TASK_OBJECT_KEYS = ("objects", "model", "object_scale")  # a task on real objects carries these
 POLICY_PHASES = ("policy_reset", "act")
 
 
@@ -65,6 +66,8 @@ def latency_stats(latencies_s: list[float]) -> dict | None:
 def describe_error(where: str, err: BaseException) -> dict:
     if isinstance(err, InvalidAction):
         reason = f"invalid action: {err}"
+    elif getattr(err, "is_object_error", False):  # a model that cannot serve the task: say why
+        reason = f"unusable object: {err}"
     elif where in SIMULATOR_PHASES:
         reason = f"simulator error ({where}): {type(err).__name__}"
     else:
@@ -75,7 +78,7 @@ def describe_error(where: str, err: BaseException) -> dict:
 
 def base_record(task: dict, policy_spec: str, config: str | None) -> dict:
     return {"env": task["env"], "split": task["split"], "level": task["level"], "policy": policy_spec,
-            "config": config, "placeholder": False, "model_id": None, "target_index": None, "success": False,
+            "config": config, **{k: task[k] for k in TASK_OBJECT_KEYS if k in task}, "placeholder": False, "model_id": None, "target_index": None, "success": False,
             "flags": {}, "steps": 0, "terminated": False, "truncated": False, "wall_time_s": None,
             "started_at": None, "finished_at": None,
             "act_latency": None, "behavior_state": None, "failure_reason": None, "error": None, "video": None}
@@ -94,7 +97,7 @@ def run_episode(env, policy, task: dict, record: dict, video=None) -> dict:
     start = time.perf_counter()
     phase = "env_reset"
     try:
-        obs, info = env.reset(seed=level)
+        obs, info = env.reset(seed=level, options={"model_id": task["model"]} if task.get("model") else None)
         record["model_id"] = json_safe(info.get("model_id"))
         record["target_index"] = json_safe(info.get("target_index"))
         _film(video, env, task, 0, policy)

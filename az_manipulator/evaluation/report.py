@@ -75,6 +75,22 @@ def success_table(records: list[dict]) -> str:
                    "act ms p50 / p99 (median / worst episode)"], rows)
 
 
+def model_table(records: list[dict]) -> str:
+    """Success per task, object source and model (real models: every level runs on every model),
+    with the most common failure reason."""
+    groups: dict[tuple, list[dict]] = defaultdict(list)
+    for r in records:
+        groups[(r["env"], r["split"], r.get("model") or r.get("model_id") or "?")].append(r)
+    rows = []
+    for (env, split, model), recs in sorted(groups.items()):
+        s = task_summary(recs)
+        reasons = Counter(failure_reason(r) for r in recs if not r["success"])
+        why = reasons.most_common(1)[0][0] if reasons else ""
+        rows.append([env, split, model, s["episodes"], f"{s['successes']}/{s['episodes']}", s["errors"],
+                     (why or "")[:100]])
+    return _table(["task", "objects", "model", "episodes", "success", "errors", "failure reason (most common)"], rows)
+
+
 def failure_table(records: list[dict]) -> str:
     """Failed episodes per task, split and variant, by the tree node they ended on, with the
     most common reason given for that node."""

@@ -26,8 +26,10 @@ def dumps(obj) -> str:
 
 
 def episode_key(record: dict) -> tuple:
-    """What makes an episode the same episode again when a run resumes."""
-    return record["env"], record["split"], int(record["level"]), record["policy"], record.get("config")
+    """What makes an episode the same episode again when a run resumes (records from before
+    real objects existed have no ``objects`` / ``model``: procedural, level-drawn)."""
+    return (record["env"], record["split"], int(record["level"]), record["policy"], record.get("config"),
+            record.get("objects") or "procedural", record.get("model"), record.get("object_scale"))
 
 
 class EpisodeLog:

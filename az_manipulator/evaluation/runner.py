@@ -12,6 +12,7 @@ from .report import write_results
 from .results import EpisodeLog, episode_key
 from .scheduler import run_tasks
 from .worker import WorkerSettings
+from ..sim.objects.sources import MANISKILL, PROCEDURAL, describe_objects, folder_model_ids
 
 
 class BackendStartError(RuntimeError):
@@ -33,6 +34,8 @@ class EvalOptions:
     episode_timeout_s: float | None = None
     camera_size: tuple[int, int] | None = None
     progress: bool = True
+    objects: str = "procedural"  # or "maniskill", or an absolute folder of model folders
+    object_scale: float | None = None  # real models' scale (default: the task's original mean)
 
 
 @dataclass
@@ -46,11 +49,18 @@ class EvalOutcome:
 
 
 def requested_tasks(opts: EvalOptions) -> list[dict]:
-    return [{"env": env, "split": opts.split, "level": level} for env in opts.envs for level in opts.levels]
+    """One task per env and level; with a folder of models, one per env, model and level."""
+    if opts.objects == PROCEDURAL:
+        return [{"env": env, "split": opts.split, "level": level} for env in opts.envs for level in opts.levels]
+    source = {"split": describe_objects(opts.objects), "objects": opts.objects, "object_scale": opts.object_scale}
+    if opts.objects == MANISKILL:  # as the original challenge: the level draws the model
+        return [{"env": env, **source, "level": level} for env in opts.envs for level in opts.levels]
+    return [{"env": env, **source, "model": model, "level": level} for env in opts.envs
+            for model in folder_model_ids(opts.objects) for level in opts.levels]
 
 
 def _key(opts: EvalOptions, task: dict) -> tuple:
-    return task["env"], task["split"], int(task["level"]), opts.policy, opts.config
+    return episode_key({**task, "policy": opts.policy, "config": opts.config})
 
 
 def run_evaluation(opts: EvalOptions) -> EvalOutcome:

@@ -63,7 +63,7 @@ class EpisodeWorker:
 
     @staticmethod
     def _task_key(task: dict):
-        return task["env"], task["split"]
+        return task["env"], task["split"], task.get("objects"), task.get("object_scale")
 
     def _ensure(self, task: dict) -> None:
         from .envs import make_env, short_name
@@ -86,7 +86,8 @@ class EpisodeWorker:
         try:
             if self._env is None:
                 mode = self._policy.obs_mode if self._policy else self._factory.declared_obs_mode(name)
-                self._env = make_env(task["env"], task["split"], mode, s.camera_size, s.record_video)
+                self._env = make_env(task["env"], task["split"], mode, s.camera_size, s.record_video,
+                                     objects=task.get("objects"), object_scale=task.get("object_scale"))
         except Exception as err:  # noqa: BLE001
             self._drop_env()
             raise _SetupFailed("env_init", err) from err
@@ -126,7 +127,9 @@ class EpisodeWorker:
         if s.record_video and s.video_dir:
             from .video import EpisodeVideo
 
-            path = Path(s.video_dir) / f"{short_name(task['env'])}_{task['split']}_{task['level']}.mp4"
+            model = f"_{task['model']}" if task.get("model") else ""
+            split = task["split"].replace(":", "-")
+            path = Path(s.video_dir) / f"{short_name(task['env'])}_{split}{model}_{task['level']}.mp4"
             video = EpisodeVideo(path)
             record["video"] = str(path)
         try:

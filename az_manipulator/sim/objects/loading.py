@@ -1,31 +1,9 @@
-"""Put an object into a ManiSkill3 scene: a generated spec, or a PartNet-Mobility folder."""
+"""Collision bounds of objects in a scene, and what an exported folder says of its model."""
 from __future__ import annotations
-
-import os
-from pathlib import Path
 
 import numpy as np
 import sapien
 import sapien.physx as physx
-
-
-
-def load_partnet_folder(scene, folder: str | os.PathLike, name: str, scale: float, fix_root: bool,
-                        density: float, friction: float):
-    """Load ``folder/mobility.urdf`` (the user's own PartNet-Mobility download or an exported model)."""
-    urdf = Path(folder) / "mobility.urdf"
-    if not urdf.is_file():
-        raise FileNotFoundError(f"no mobility.urdf in {folder!s}: expected a PartNet-Mobility model folder")
-    loader = scene.create_urdf_loader()
-    loader.fix_root_link = fix_root
-    loader.scale = scale
-    loader.load_multiple_collisions_from_file = True
-    loader.set_material(friction, friction, 0.0)
-    loader.set_density(density)
-    parsed = loader.parse(str(urdf))
-    builder = parsed["articulation_builders"][0]
-    builder.initial_pose = sapien.Pose()
-    return builder.build(name=name)
 
 
 # Exact collision bounds (ManiSkill's trimesh helper builds cylinders along z; SAPIEN's run along x)
@@ -74,20 +52,15 @@ def articulation_bounds(art) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
+def link_world_bounds(link) -> tuple[np.ndarray, np.ndarray]:
+    """World AABB of one link's collision shapes."""
+    return _component_bounds(_physx_link(link), sapien.Pose())
+
+
 def link_local_bounds(link) -> tuple[np.ndarray, np.ndarray]:
     """AABB of one link's collision shapes in the link's own frame."""
     pl = _physx_link(link)
     return _component_bounds(pl, pl.entity_pose)
-
-
-def urdf_visual_names(folder) -> dict[str, list[str]]:
-    """Link name -> its visuals' names, read from ``folder/mobility.urdf`` (the simulator drops
-    visuals when nothing renders, but PartNet semantics such as 'wheel' live in these names)."""
-    import xml.etree.ElementTree as ET
-    from pathlib import Path
-
-    root = ET.parse(Path(folder) / "mobility.urdf").getroot()
-    return {lk.get("name"): [v.get("name") or "" for v in lk.findall("visual")] for lk in root.findall("link")}
 
 
 def read_folder_meta(folder) -> dict:
@@ -101,18 +74,3 @@ def read_folder_meta(folder) -> dict:
     except (OSError, ValueError):
         return {}
     return meta if meta.get("generator") == "az_manipulator" else {}
-
-
-def handle_links(art, joint_types: tuple[str, ...]) -> list[str]:
-    """Movable links of the given joint types carrying a visual whose name contains 'handle'."""
-    out = []
-    for joint in art.get_active_joints():
-        if joint.type[0] not in joint_types:
-            continue
-        child = joint.child_link  # ManiSkill Link: unprefixed name
-        entity = child._objs[0].entity
-        names = [s.name for c in entity.components if isinstance(c, sapien.render.RenderBodyComponent)
-                 for s in c.render_shapes]
-        if any("handle" in n for n in names):
-            out.append(child.name)
-    return out

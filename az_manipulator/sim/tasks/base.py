@@ -8,6 +8,8 @@ gives the same episode whatever happened before. Success flags must hold for
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import sapien
 import torch
@@ -21,6 +23,8 @@ from mani_skill.utils.structs.types import SceneConfig, SimConfig
 
 from ... import obs_format
 from .. import contract as C
+from ..objects.partnet import find_urdf
+from ..objects.sources import PROCEDURAL, RealModel, check_objects, check_scale, describe_objects, real_models
 from ..observation import SegmentationIds, capture_pointcloud, link_entity_ids
 from ..robots.mobile_panda import CAMERA_MOUNT_LINK, camera_local_pose
 
@@ -88,18 +92,51 @@ class ChallengeEnv(BaseEnv):
 
     # ------------------------------------------------------------------ models
     def _select_models(self, models_of, what: str, split: str, model_id: str | None, model_path: str | None,
-                       model_scale: float) -> None:
-        """The split's models, or one model id, or a PartNet folder (``model_scale`` applies to folders)."""
-        models = models_of(split) if split in SPLITS else []
-        check_model_args(split, model_id, model_path, models, what)
+                       model_scale: float | None, objects: str | None = PROCEDURAL,
+                       object_scale: float | None = None) -> None:
+        """The task's models: a procedural split (``objects="procedural"``), the original objects
+        (``"maniskill"``), a folder of real models, or one model folder (``model_path``, at
+        ``model_scale``). ``model_id`` fixes one model of the chosen set; ``split`` applies to
+        procedural objects only; ``object_scale`` overrides the real models' scale."""
+        self.objects = check_objects(objects)
+        scale = check_scale(object_scale)
+        if model_path is not None:
+            if self.objects != PROCEDURAL:
+                raise ValueError("give objects= or model_path=, not both")
+            if model_id is not None:
+                raise ValueError("give model_id or model_path, not both")
+            path = Path(model_path)
+            models = [RealModel(path.name, find_urdf(path), scale if scale is not None else model_scale)]
+            model_id = path.name
+        elif self.objects == PROCEDURAL:
+            models = models_of(split) if split in SPLITS else []
+            check_model_args(split, model_id, None, models, what)
+        else:
+            models = real_models(self.objects, self.TASK, scale)
+            check_model_args("train", model_id, None, models, what, source=describe_objects(self.objects))
         self.split, self.models = split, models
-        self.fixed_model_id, self.model_path, self.model_scale = model_id, model_path, model_scale
+        self.fixed_model_id, self.model_path = model_id, model_path
+
+    @property
+    def object_label(self) -> str:
+        """The object source as tables name it: the split for procedural objects."""
+        return self.split if self.objects == PROCEDURAL else describe_objects(self.objects)
 
     # ------------------------------------------------------------------ levels
-    def _plan_level(self, level: int) -> dict:
-        """Everything the level decides. Must call ``self._task_plan(rng)`` and be pure in ``level``."""
+    def _plan_level(self, level: int, model_id: str | None = None) -> dict:
+        """Everything the level decides (on ``model_id`` if given, else on the env's fixed model or
+        the level's draw). Must call ``self._task_plan(rng, level)`` and be pure in its arguments."""
         rng = np.random.default_rng(level)
-        return self._task_plan(rng, level)
+        fixed = self.fixed_model_id
+        if model_id is not None:
+            valid = [m.model_id for m in self.models]
+            if model_id not in valid:
+                raise ValueError(f"unknown model_id {model_id!r} in reset options; valid: {valid}")
+            self.fixed_model_id = model_id
+        try:
+            return self._task_plan(rng, level)
+        finally:
+            self.fixed_model_id = fixed
 
     def reset(self, seed=None, options=None):
         options = dict(options or {})
@@ -108,7 +145,7 @@ class ChallengeEnv(BaseEnv):
         if isinstance(seed, (list, tuple)):
             seed = seed[0]
         level = int(seed)
-        plan = self._plan_level(level)
+        plan = self._plan_level(level, options.pop("model_id", None))
         if plan["load_key"] != self._loaded_key:
             options["reconfigure"] = True
         self.level, self._plan = level, plan
@@ -267,23 +304,25 @@ def link_pose(link) -> sapien.Pose:
     return link._objs[0].entity_pose
 
 
-def check_model_args(split, model_id, model_path, models, what: str) -> None:
-    """Shared kwarg validation of the dual-arm tasks (same semantics as the cabinet tasks)."""
+def check_model_args(split, model_id, model_path, models, what: str, source: str | None = None) -> None:
+    """Shared kwarg validation of the tasks' model selection."""
     if split not in SPLITS:
         raise ValueError(f"split must be one of {SPLITS}, got {split!r}")
     if model_id is not None and model_path is not None:
         raise ValueError("give model_id or model_path, not both")
     valid = [m.model_id for m in models]
     if model_id is not None and model_id not in valid:
-        raise ValueError(f"unknown {what} model_id {model_id!r} for split {split!r}; valid: {valid}")
+        where = f"objects {source!r}" if source else f"split {split!r}"
+        raise ValueError(f"unknown {what} model_id {model_id!r} for {where}; valid: {valid}")
 
 
-def plan_model(rng, models, fixed_model_id, model_path):
-    """(registry entry or None, load key) of a level: the level picks the model unless one is fixed."""
-    if model_path is not None:
-        return None, ("path", str(model_path))
+def plan_model(rng, models, fixed_model_id):
+    """(model entry, load key) of a level: the level picks the model unless one is fixed.
+    A real model's load key is its URDF and scale; a procedural one's its id."""
     if fixed_model_id is not None:
         entry = next(m for m in models if m.model_id == fixed_model_id)
     else:
         entry = models[int(rng.integers(len(models)))]
+    if isinstance(entry, RealModel):
+        return entry, ("real", str(entry.urdf), entry.scale)
     return entry, entry.model_id

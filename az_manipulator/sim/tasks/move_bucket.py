@@ -29,7 +29,9 @@ from .. import contract as C
 from ..objects import dual_arm_splits as registry
 from ..objects.bucket import BUCKET_DENSITY, BUCKET_SCALE, BUCKET_SURFACE_FRICTION
 from ..objects.builder import build_articulation, ignore_self_collisions
-from ..objects.loading import articulation_bounds, link_local_bounds, load_partnet_folder, read_folder_meta
+from ..objects.loading import articulation_bounds, link_local_bounds, link_world_bounds, read_folder_meta
+from ..objects.partnet import build_model, print_progress, read_urdf
+from ..objects.sources import RealModel
 from .base import ChallengeEnv, is_static, link_pose
 from .base import plan_model
 from .push_chair import tilt_of, wrap_angle, yaw_quat
@@ -41,6 +43,7 @@ BALL_RADIUS = 0.05
 BALL_DENSITY = 1000.0
 BALL_COLOR = (0.0, 1.0, 1.0, 1.0)
 BALL_FRICTION = 0.5  # not in the spec: the original ball used the scene default, 0.5 in MS1
+BALL_DROP_CLEARANCE = 0.01  # m below a real bucket's top, so the ball starts clear of the rim
 HANDLE_RANGE_SHRINK = 0.1  # of the range's length, at each end
 BUCKET_TARGET_DIST = (0.8, 1.2)
 ROBOT_BUCKET_DIST = (0.6, 0.8)
@@ -65,13 +68,15 @@ class MoveBucketEnv(ChallengeEnv):
     TASK = "MoveBucket"
 
     def __init__(self, *args, split: str = "train", model_id: str | None = None, model_path: str | None = None,
-                 model_scale: float = BUCKET_SCALE, **kwargs):
-        self._select_models(registry.bucket_models, "bucket", split, model_id, model_path, model_scale)
+                 model_scale: float = BUCKET_SCALE, objects: str = "procedural", object_scale: float | None = None,
+                 **kwargs):
+        self._select_models(registry.bucket_models, "bucket", split, model_id, model_path, model_scale, objects,
+                            object_scale)
         super().__init__(*args, **kwargs)
 
     # ------------------------------------------------------------------ levels
     def _task_plan(self, rng, level):
-        entry, load_key = plan_model(rng, self.models, self.fixed_model_id, self.model_path)
+        entry, load_key = plan_model(rng, self.models, self.fixed_model_id)
         d = rng.uniform(*BUCKET_TARGET_DIST)
         theta = rng.uniform(-np.pi, np.pi)  # direction target -> bucket
         bucket_xy = d * np.array([np.cos(theta), np.sin(theta)])
@@ -86,17 +91,18 @@ class MoveBucketEnv(ChallengeEnv):
     # ------------------------------------------------------------------ scene
     def _task_load(self, plan):
         entry = plan["entry"]
-        if entry is None:
-            self.bucket = load_partnet_folder(self.scene, self.model_path, "bucket", self.model_scale, False,
-                                              density=BUCKET_DENSITY, friction=BUCKET_SURFACE_FRICTION)
+        self.is_real = isinstance(entry, RealModel)
+        if self.is_real:
+            model = read_urdf(entry.urdf)
+            self.bucket = build_model(self.scene, model, "bucket", entry.scale, False, density=BUCKET_DENSITY,
+                                      friction=BUCKET_SURFACE_FRICTION, progress=print_progress)
             ignore_self_collisions(self.bucket)
-            meta, factor = read_folder_meta(self.model_path), self.model_scale
-            self.model_id = str(self.model_path)
+            meta, factor = read_folder_meta(model.folder), entry.scale
         else:
             spec = registry.generate_dual(entry)
             self.bucket = build_articulation(self.scene, spec, "bucket", fix_root=False)
             meta, factor = dict(spec.meta), 1.0
-            self.model_id = entry.model_id
+        self.model_id = entry.model_id
         self.bucket_meta = meta
         self.rim_height = meta["rim_height"] * factor if "rim_height" in meta else None
         self.rim_thickness = meta["rim_thickness"] * factor if "rim_thickness" in meta else None
@@ -145,9 +151,7 @@ class MoveBucketEnv(ChallengeEnv):
         art.set_qpos(np.array([lo for lo, _ in self.handle_limits]))  # handle at its (shrunk) lower limit
         art.set_qvel(np.zeros(art.dof))
         self._place_bucket(plan)
-        top = articulation_bounds(self.bucket)[1][2]
-        root = art.get_root_pose().p
-        self.set_ball_position([root[0], root[1], top + BALL_RADIUS])
+        self.set_ball_position(self._ball_drop_point())
         self.settle_steps = self._settle()
         qpos = self.agent.start_qpos(plan["robot_xy"], plan["robot_yaw"], C.START_HEIGHT[self.TASK])
         self._set_robot_qpos(qpos)  # the robot ends exactly on its start pose
@@ -161,6 +165,18 @@ class MoveBucketEnv(ChallengeEnv):
         art.set_root_pose(sapien.Pose(root.p - np.array([0.0, 0.0, lo[2]]), root.q))
         art.set_root_linear_velocity(np.zeros(3))
         art.set_root_angular_velocity(np.zeros(3))
+
+    def _ball_drop_point(self) -> np.ndarray:
+        """Where the ball starts. Procedural buckets: just above the bucket's top over its root, as
+        the original dropped it. Real buckets: their handle may arch over the opening, so the
+        ball starts inside the body, one radius below the body's top, over the body's centre."""
+        if not self.is_real:
+            top = articulation_bounds(self.bucket)[1][2]
+            root = self.bucket._objs[0].get_root_pose().p
+            return np.array([root[0], root[1], top + BALL_RADIUS])
+        lo, hi = link_world_bounds(self.body_link)
+        centre = (lo + hi) / 2
+        return np.array([centre[0], centre[1], hi[2] - BALL_RADIUS - BALL_DROP_CLEARANCE])
 
     def _settle(self) -> int:
         """Run the physics until ball and bucket rest; the robot's drives hold it still meanwhile."""

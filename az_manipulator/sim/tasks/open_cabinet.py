@@ -14,31 +14,42 @@ import sapien
 from .. import contract as C
 from ..objects import splits
 from ..objects.builder import build_articulation
-from ..objects.loading import articulation_bounds, handle_links, load_partnet_folder
+from ..objects.builder import ignore_self_collisions
+from ..objects.loading import articulation_bounds
+from ..objects.partnet import DOOR_JOINTS, DRAWER_JOINTS, NoTargetError, build_model, print_progress, read_urdf, require_targets
+from ..objects.sources import RealModel
 from ..observation import SegmentationIds, link_entity_ids, render_shape_ids
 from .base import ChallengeEnv, is_static, link_pose, plan_model
 
+
+CABINET_DENSITY = 500.0  # kg/m^3 of real models (fixed root: it only weighs the moving links)
+
+
 class OpenCabinetEnv(ChallengeEnv):
     KIND = ""  # "drawer" | "door"
-    JOINT_TYPES: tuple[str, ...] = ()
+    JOINT_TYPES: tuple[str, ...] = ()  # PhysX joint types of the targets
+    URDF_JOINT_TYPES: tuple[str, ...] = ()  # the same in URDF words
 
     def __init__(self, *args, split: str = "train", model_id: str | None = None, link_index: int | None = None,
-                 model_path: str | None = None, model_scale: float = 1.0, **kwargs):
+                 model_path: str | None = None, model_scale: float = 1.0, objects: str = "procedural",
+                 object_scale: float | None = None, **kwargs):
         self._select_models(lambda s: splits.cabinet_models(self.KIND, s), f"{self.KIND} cabinet", split, model_id,
-                            model_path, model_scale)
+                            model_path, model_scale, objects, object_scale)
         if link_index is not None:
-            entries = [m for m in self.models if m.model_id == model_id] if model_id else []
-            if model_id is None and model_path is None:
+            if self.fixed_model_id is None:
                 raise ValueError("link_index needs model_id (or model_path)")
-            n = entries[0].num_target_links if entries else None
-            if not isinstance(link_index, (int, np.integer)) or link_index < 0 or (n is not None and link_index >= n):
-                raise ValueError(f"link_index {link_index!r} invalid for {model_id}: valid 0..{(n or 1) - 1}")
+            entry = next(m for m in self.models if m.model_id == self.fixed_model_id)
+            n = len(self._real_targets(entry)) if isinstance(entry, RealModel) else entry.num_target_links
+            if not isinstance(link_index, (int, np.integer)) or link_index < 0 or link_index >= n:
+                raise ValueError(f"link_index {link_index!r} invalid for {self.fixed_model_id}: valid 0..{n - 1}")
         self.fixed_link_index = link_index
         super().__init__(*args, **kwargs)
 
     # ------------------------------------------------------------------ levels
     def _task_plan(self, rng, level):
-        entry, load_key = plan_model(rng, self.models, self.fixed_model_id, self.model_path)
+        entry, load_key = plan_model(rng, self.models, self.fixed_model_id)
+        # A real model without a target fails here, before the scene is touched.
+        real_targets = self._real_targets(entry) if isinstance(entry, RealModel) else None
         target_u = float(rng.random())  # resolved into a link index once the model's targets are known
         d = rng.uniform(*C.CABINET_ROBOT_DIST)
         t = rng.uniform(*C.CABINET_ROBOT_ANGLE)
@@ -47,30 +58,39 @@ class OpenCabinetEnv(ChallengeEnv):
         # 16 draws per quantity: enough for any cabinet's joints, drawn in a fixed order.
         friction = rng.uniform(*C.CABINET_JOINT_FRICTION, size=16)
         damping = rng.uniform(*C.CABINET_JOINT_DAMPING, size=16)
-        return dict(entry=entry, load_key=load_key, target_u=target_u, robot_xy=xy, robot_yaw=float(yaw),
+        return dict(entry=entry, load_key=load_key, real_targets=real_targets, target_u=target_u, robot_xy=xy, robot_yaw=float(yaw),
                     joint_friction=friction, joint_damping=damping)
 
     # ------------------------------------------------------------------ scene
+    def _real_targets(self, entry: RealModel) -> list[str]:
+        return require_targets(read_urdf(entry.urdf), self.URDF_JOINT_TYPES, f"{self.KIND} with a handle")
+
     def _task_load(self, plan):
         entry = plan["entry"]
-        if entry is None:
-            self.cabinet = load_partnet_folder(self.scene, self.model_path, "cabinet", self.model_scale, True,
-                                               density=500.0, friction=C.CABINET_SURFACE_FRICTION)
-            self.target_link_names = handle_links(self.cabinet, self.JOINT_TYPES)
-            self.model_id = str(self.model_path)
+        if isinstance(entry, RealModel):
+            self.cabinet = build_model(self.scene, read_urdf(entry.urdf), "cabinet", entry.scale, True,
+                                       density=CABINET_DENSITY, friction=C.CABINET_SURFACE_FRICTION,
+                                       progress=print_progress)
+            ignore_self_collisions(self.cabinet)  # the contract: the cabinet's links never collide
+            self.target_link_names = list(plan["real_targets"])
         else:
             spec = splits.generate(entry)
             self.cabinet = build_articulation(self.scene, spec, "cabinet", fix_root=True)
             self.target_link_names = list(spec.meta["target_links"])
-            self.model_id = entry.model_id
+        self.model_id = entry.model_id
         if not self.target_link_names:
-            raise ValueError(f"cabinet {self.model_id} has no {self.KIND} with a handle")
-        # Place the bottom at z = 0, centred at the origin in xy (a real model's frame is arbitrary).
+            raise NoTargetError(f"cabinet {self.model_id} has no {self.KIND} with a handle")
+        self._active_joint_names = [j.name for j in self.cabinet._objs[0].get_active_joints()]
+
+    def _stand_at_origin(self):
+        """Bottom at z = 0, centred on the origin in xy, from the collision geometry at the current
+        joint positions (a real model's frame is arbitrary). Runs after every reset: ManiSkill
+        puts the root back on its initial pose when it resets the scene."""
+        root = self.cabinet._objs[0]
+        root.set_root_pose(sapien.Pose())
         lo, hi = articulation_bounds(self.cabinet)
         shift = np.array([-(lo[0] + hi[0]) / 2, -(lo[1] + hi[1]) / 2, -lo[2]])
-        root = self.cabinet._objs[0].root
-        root.entity_pose = sapien.Pose(root.entity_pose.p + shift, root.entity_pose.q)
-        self._active_joint_names = [j.name for j in self.cabinet._objs[0].get_active_joints()]
+        root.set_root_pose(sapien.Pose(shift))
 
     def _task_initialize(self, plan):
         art = self.cabinet._objs[0]
@@ -85,6 +105,7 @@ class OpenCabinetEnv(ChallengeEnv):
         lows = np.array([j.limit[0][0] if np.isfinite(j.limit[0][0]) else 0.0 for j in joints])
         art.set_qpos(lows)
         art.set_qvel(np.zeros(len(joints)))
+        self._stand_at_origin()
         for k, j in enumerate(joints):
             j.set_friction(float(plan["joint_friction"][k % 16]))
             j.set_drive_properties(0.0, float(plan["joint_damping"][k % 16]))
@@ -132,9 +153,11 @@ class OpenCabinetDrawerEnv(OpenCabinetEnv):
     TASK = "OpenCabinetDrawer"
     KIND = "drawer"
     JOINT_TYPES = ("prismatic",)
+    URDF_JOINT_TYPES = DRAWER_JOINTS
 
 
 class OpenCabinetDoorEnv(OpenCabinetEnv):
     TASK = "OpenCabinetDoor"
     KIND = "door"
     JOINT_TYPES = ("revolute", "revolute_unwrapped")
+    URDF_JOINT_TYPES = DOOR_JOINTS

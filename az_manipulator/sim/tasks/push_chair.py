@@ -25,8 +25,9 @@ import sapien.physx as physx
 from ..objects import dual_arm_splits as registry
 from ..objects.builder import build_articulation, ignore_self_collisions
 from ..objects.chair import CHAIR_DENSITY, CHAIR_SCALE, CHAIR_SURFACE_FRICTION, WHEEL_FRICTION
-from ..objects.loading import (articulation_bounds, load_partnet_folder,
-                               read_folder_meta, urdf_visual_names)
+from ..objects.loading import articulation_bounds, read_folder_meta
+from ..objects.partnet import ModelError, build_model, print_progress, read_urdf
+from ..objects.sources import RealModel
 from .base import ChallengeEnv, is_static, link_pose, plan_model
 
 # ms1-tasks.md, PushChair
@@ -77,13 +78,15 @@ class PushChairEnv(ChallengeEnv):
     SOLVER_POSITION_ITERATIONS = 15  # ms1-tasks.md PushChair
 
     def __init__(self, *args, split: str = "train", model_id: str | None = None, model_path: str | None = None,
-                 model_scale: float = CHAIR_SCALE, **kwargs):
-        self._select_models(registry.chair_models, "chair", split, model_id, model_path, model_scale)
+                 model_scale: float = CHAIR_SCALE, objects: str = "procedural", object_scale: float | None = None,
+                 **kwargs):
+        self._select_models(registry.chair_models, "chair", split, model_id, model_path, model_scale, objects,
+                            object_scale)
         super().__init__(*args, **kwargs)
 
     # ------------------------------------------------------------------ levels
     def _task_plan(self, rng, level):
-        entry, load_key = plan_model(rng, self.models, self.fixed_model_id, self.model_path)
+        entry, load_key = plan_model(rng, self.models, self.fixed_model_id)
         d = rng.uniform(*CHAIR_TARGET_DIST)
         theta = rng.uniform(-np.pi, np.pi)  # direction target -> chair
         chair_xy = d * np.array([np.cos(theta), np.sin(theta)])
@@ -102,8 +105,8 @@ class PushChairEnv(ChallengeEnv):
     # ------------------------------------------------------------------ scene
     def _task_load(self, plan):
         entry = plan["entry"]
-        if entry is None:
-            self._load_folder()
+        if isinstance(entry, RealModel):
+            self._load_real(entry)
         else:
             spec = registry.generate_dual(entry)
             self.chair = build_articulation(self.scene, spec, "chair", fix_root=False)
@@ -113,23 +116,30 @@ class PushChairEnv(ChallengeEnv):
             self.seat_link = self.chair.links_map[spec.meta["seat_link"]]
             self.seat_front_axis = np.asarray(spec.meta["seat_front_axis"], float)
             self.initial_qpos = dict(spec.meta["initial_qpos"])
+            self.root_rotation = None
         self.chair_root = self.chair.links[0]
         self._build_target_indicator()
 
-    def _load_folder(self):
-        self.chair = load_partnet_folder(self.scene, self.model_path, "chair", self.model_scale, False,
-                                         density=CHAIR_DENSITY, friction=CHAIR_SURFACE_FRICTION)
+    def _load_real(self, entry: RealModel):
+        model = read_urdf(entry.urdf)
+        self.chair = build_model(self.scene, model, "chair", entry.scale, False, density=CHAIR_DENSITY,
+                                 friction=CHAIR_SURFACE_FRICTION, progress=print_progress)
         ignore_self_collisions(self.chair)  # PartNet meshes overlap; the original ignored seat-support contacts
-        visuals = urdf_visual_names(self.model_path)
-        self._set_wheel_friction(visuals)
-        meta = read_folder_meta(self.model_path)
+        self._set_wheel_friction(model.visuals)
+        meta = read_folder_meta(model.folder)
         self.chair_meta = meta
-        self.model_id = str(self.model_path)
-        self.seat_joint_name, self.seat_link = self._find_seat_joint(visuals)
+        self.model_id = entry.model_id
+        self.seat_joint_name, self.seat_link = self._find_seat_joint(model.visuals)
         self.seat_front_axis = np.asarray(meta.get("seat_front_axis", PARTNET_SEAT_FRONT_AXIS), float)
-        self.initial_qpos = {}
+        # ManiSkill3's metadata of the original chairs: joint positions (active-joint order) and the
+        # root orientation they stand upright in (wxyz); the level turns the chair about z on top.
+        names = [j.name for j in self.chair.get_active_joints()]
+        qpos = entry.meta.get("initial_qpos")
+        self.initial_qpos = dict(zip(names, map(float, qpos))) if qpos is not None and len(qpos) == len(names) else {}
+        rotation = entry.meta.get("rotation")
+        self.root_rotation = sapien.Pose(q=np.asarray(rotation, float)) if rotation is not None else None
 
-    def _set_wheel_friction(self, visuals: dict[str, list[str]]):
+    def _set_wheel_friction(self, visuals: dict):
         """As the original: every collision shape of a link with a 'wheel' visual gets friction 1."""
         material = physx.PhysxMaterial(WHEEL_FRICTION, WHEEL_FRICTION, 0.0)
         for link in self.chair.get_links():
@@ -137,7 +147,7 @@ class PushChairEnv(ChallengeEnv):
                 for shape in link._objs[0].get_collision_shapes():
                     shape.set_physical_material(material)
 
-    def _find_seat_joint(self, visuals: dict[str, list[str]]):
+    def _find_seat_joint(self, visuals: dict):
         """The seat swivel: PartNet's joint below a 'helper' link, else the joint whose child carries
         a 'seat' visual."""
         joints = self.chair.get_active_joints()
@@ -147,7 +157,7 @@ class PushChairEnv(ChallengeEnv):
         for j in joints:
             if any("seat" in n for n in visuals.get(j.child_link.name, [])):
                 return j.name, j.child_link
-        raise ValueError(f"chair {self.model_path} has no seat swivel joint (no 'helper' parent link, "
+        raise ModelError(f"chair {self.model_id} has no seat swivel joint (no 'helper' parent link, "
                          "no joint moving a 'seat' visual)")
 
     def _build_target_indicator(self):
@@ -181,9 +191,10 @@ class PushChairEnv(ChallengeEnv):
     def _place_chair(self, plan):
         """Seat front towards ``chair_front_yaw``, root at ``chair_xy``, lowest collision point on the floor."""
         art = self.chair._objs[0]
-        art.set_root_pose(sapien.Pose())
+        upright = self.root_rotation or sapien.Pose()
+        art.set_root_pose(upright)
         turn = plan["chair_front_yaw"] - self.chair_front_yaw()
-        art.set_root_pose(sapien.Pose([*plan["chair_xy"], 0.0], yaw_quat(turn)))
+        art.set_root_pose(sapien.Pose([*plan["chair_xy"], 0.0], yaw_quat(turn)) * upright)
         lo, _ = articulation_bounds(self.chair)
         root = art.get_root_pose()
         art.set_root_pose(sapien.Pose(root.p - np.array([0.0, 0.0, lo[2]]), root.q))
