@@ -223,3 +223,131 @@ def print_progress(done: int, total: int, name: str) -> None:
     """Progress of a first-time decomposition on stderr (it can take minutes)."""
     print(f"\rdecomposing collision meshes with CoACD: {done}/{total} ({name})", end="\n" if done == total else "",
           file=sys.stderr, flush=True)
+
+
+# ---------------------------------------------------------------------------- ground truth from the URDF
+FRONT_WORDS = ("drawer_front", "door")  # visual names of a drawer's front / a door's panel ("door_frame-13")
+
+
+@dataclass(frozen=True)
+class UrdfVisual:
+    """One visual of a link as the URDF gives it (URDF units, before the model's scale)."""
+
+    name: str
+    geometry: str  # mesh | box | cylinder | sphere
+    origin: tuple  # 4x4 (nested tuples): link frame <- visual frame
+    mesh: Path | None = None  # absolute path of the mesh file
+    size: tuple = ()  # mesh scale (3), box size (3), cylinder (radius, length) or sphere (radius,)
+
+
+def _origin_matrix(elem):
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+
+    m = np.eye(4)
+    if elem is not None:
+        m[:3, :3] = Rotation.from_euler("xyz", _floats(elem.get("rpy"), 3, 0.0)).as_matrix()  # URDF: fixed axes
+        m[:3, 3] = _floats(elem.get("xyz"), 3, 0.0)
+    return m
+
+
+def _floats(text, n: int, default: float) -> list[float]:
+    return [float(v) for v in text.split()] if text else [default] * n
+
+
+def link_visuals(model: UrdfModel, link: str) -> list[UrdfVisual]:
+    """The visuals of ``link`` with their geometry, in file order."""
+    root = ET.parse(model.urdf).getroot()
+    found = [lk for lk in root.findall("link") if lk.get("name") == link]
+    if not found:
+        raise ModelError(f"model {model.folder.name} has no link {link!r}; its links: {list(model.visuals)}")
+    out = []
+    for v in found[0].findall("visual"):
+        geom = v.find("geometry")
+        shape = next(iter(geom), None) if geom is not None else None
+        if shape is None:
+            raise ModelError(f"{model.urdf}: visual {v.get('name')!r} of {link} has no geometry")
+        origin = tuple(map(tuple, _origin_matrix(v.find("origin"))))
+        if shape.tag == "mesh":
+            out.append(UrdfVisual(v.get("name") or "", "mesh", origin, (model.folder / shape.get("filename")).resolve(),
+                                  tuple(_floats(shape.get("scale"), 3, 1.0))))
+        elif shape.tag == "box":
+            out.append(UrdfVisual(v.get("name") or "", "box", origin, None, tuple(_floats(shape.get("size"), 3, 0.0))))
+        elif shape.tag == "cylinder":
+            out.append(UrdfVisual(v.get("name") or "", "cylinder", origin, None,
+                                  (float(shape.get("radius")), float(shape.get("length")))))
+        elif shape.tag == "sphere":
+            out.append(UrdfVisual(v.get("name") or "", "sphere", origin, None, (float(shape.get("radius")),)))
+        else:
+            raise ModelError(f"{model.urdf}: visual {v.get('name')!r} of {link} has unsupported geometry <{shape.tag}>")
+    return out
+
+
+def visual_mesh(visual: UrdfVisual, scale: float):
+    """``visual`` as a trimesh in its link's frame, the model's ``scale`` applied (as SAPIEN's
+    URDF loader applies it: to the mesh and to the visual's origin alike)."""
+    import numpy as np
+    import trimesh
+
+    if visual.geometry == "mesh":
+        if not visual.mesh.is_file():
+            raise ModelError(f"visual {visual.name!r}: mesh file {visual.mesh} is missing")
+        mesh = trimesh.load(visual.mesh, force="mesh", skip_materials=True, process=False)
+        mesh.apply_scale(visual.size)
+    elif visual.geometry == "box":
+        mesh = trimesh.creation.box(extents=visual.size)
+    elif visual.geometry == "cylinder":  # URDF cylinders run along their z axis, as trimesh's
+        mesh = trimesh.creation.cylinder(radius=visual.size[0], height=visual.size[1], sections=24)
+    else:
+        mesh = trimesh.creation.icosphere(subdivisions=2, radius=visual.size[0])
+    mesh.apply_transform(np.asarray(visual.origin))
+    mesh.apply_scale(scale)
+    return mesh
+
+
+@dataclass(frozen=True)
+class HandleTruth:
+    """Where a door's / drawer's handle is, in the target link's frame (metres, model scale
+    applied): what the procedural generator's spec gives for our own models."""
+
+    link: str
+    handle_names: tuple  # the visuals taken as the handle
+    centroid: object  # (3,) handle parts' centroid (volume-weighted if all are closed, else by area)
+    surface: object  # (n, 3) points sampled on the handle parts' surfaces
+    bounds: object  # (2, 3) lower and upper corner of the handle parts' box
+    front_centre: object  # (3,) centre of the front's box
+    front_from: str  # which visuals gave the front centre
+
+
+def handle_truth(model: UrdfModel, link: str, scale: float, samples: int = 256, seed: int = 0) -> HandleTruth:
+    """The handle of ``link`` from the URDF: its visuals named 'handle...' are the handle (the
+    same names the env's targets and handle mask use). The front centre comes from the visuals
+    named like a drawer's front or a door (``FRONT_WORDS``); a door link named otherwise (a
+    microwave's 'glass') is its panel, so its other non-handle visuals stand in; a link with
+    nothing but its handle falls back on the handle's centroid."""
+    import numpy as np
+    import trimesh
+
+    visuals = link_visuals(model, link)
+    handle = [v for v in visuals if HANDLE_WORD in v.name]
+    if not handle:
+        raise NoTargetError(f"model {model.folder.name}: link {link} has no visual named '{HANDLE_WORD}'; "
+                            f"its visuals: {[v.name for v in visuals]}")
+    meshes = [visual_mesh(v, scale) for v in handle]
+    if all(m.is_watertight and m.volume > 0 for m in meshes):
+        weights, centres = np.array([m.volume for m in meshes]), np.array([m.center_mass for m in meshes])
+    else:  # raw PartNet parts are open surfaces: no volume to weigh by
+        weights, centres = np.array([m.area for m in meshes]), np.array([m.centroid for m in meshes])
+    centroid = (weights[:, None] * centres).sum(0) / weights.sum()
+    merged = trimesh.util.concatenate(meshes)
+    surface, _ = trimesh.sample.sample_surface(merged, samples, seed=seed)
+    others = [v for v in visuals if HANDLE_WORD not in v.name]
+    front = [v for v in others if any(v.name.startswith(w) for w in FRONT_WORDS)]
+    source = front or others
+    if source:
+        lo, hi = trimesh.util.concatenate([visual_mesh(v, scale) for v in source]).bounds
+        front_centre, front_from = (lo + hi) / 2, ", ".join(v.name for v in source)
+    else:
+        front_centre, front_from = centroid.copy(), "handle centroid (the link has no other visual)"
+    return HandleTruth(link, tuple(v.name for v in handle), centroid, np.asarray(surface), np.asarray(merged.bounds),
+                       front_centre, front_from)
