@@ -2,7 +2,10 @@
 
 Simulation side (imports the simulator); the perception tests replay the files without it.
 Each episode becomes one ``tests/data/<task>__<split>__<model>[__link<i>]__level<n>.npz``
-(format: :mod:`az_manipulator.perception.fixtures`).
+(format: :mod:`az_manipulator.perception.fixtures`). With real objects (``--objects maniskill``
+or a folder of PartNet-Mobility models) every model is recorded once, at level = its index,
+``<split>`` reads ``maniskill`` or ``real-<folder>``, and a cabinet's handle truth comes from the
+URDF's handle visuals (``handle_style`` "real", ``hinge_side`` None) instead of the generator.
 
 What an episode holds:
 
@@ -60,6 +63,7 @@ class RecordOptions:
     bucket_around_distance_m: float = 1.0
     around_angle_rad: float = 0.9
     seed: int = 0
+    camera_size: tuple[int, int] | None = None  # None: the challenge's 400x160 (smaller for tests)
 
 
 # ------------------------------------------------------------------------------ small helpers
@@ -143,13 +147,27 @@ def base_path(start_xy, start_yaw: float, goal_xy, goal_yaw: float, n: int) -> l
 
 # ------------------------------------------------------------------------------ cabinets
 class CabinetTruth:
-    """Ground truth of a cabinet target from the generator's spec and the live link poses."""
+    """Ground truth of a cabinet target: handle and front in the target link's frame (from the
+    generator's spec, or from a real model's URDF) and the live link poses."""
 
-    def __init__(self, env, spec):
+    def __init__(self, env, centroid_link, surface_link, bounds_link, front_centre_link, front_normal_link,
+                 handle_style: str, hinge_side: str | None):
+        self.env = env
+        self.centroid_link = np.asarray(centroid_link, float)
+        self.surface_link = np.asarray(surface_link, float)
+        self.handle_lo_link, self.handle_hi_link = np.asarray(bounds_link, float)
+        self.front_centre_link = np.asarray(front_centre_link, float)
+        self.front_normal_link = np.asarray(front_normal_link, float)
+        self.handle_style, self.hinge_side = handle_style, hinge_side
+
+    @classmethod
+    def from_spec(cls, env, spec) -> "CabinetTruth":
+        """Our procedural cabinets: the spec's handle parts; the front faces the link's -x."""
+        import trimesh
+
         from .sim.objects.export import part_mesh
 
         u = env.unwrapped
-        self.env = env
         link_spec = spec.link(u.target_link.name)
         handle = [p for p in link_spec.parts if "handle" in p.name]
         front = [p for p in link_spec.parts if p.name in ("drawer_front", "door_panel")]
@@ -157,15 +175,26 @@ class CabinetTruth:
             raise ValueError(f"{u.model_id}: target link {link_spec.name} has no handle parts")
         meshes = [part_mesh(p) for p in handle]  # link frame
         vol = np.array([m.volume for m in meshes])
-        self.centroid_link = (vol[:, None] * np.array([m.center_mass for m in meshes])).sum(0) / vol.sum()
-        import trimesh
-
+        centroid = (vol[:, None] * np.array([m.center_mass for m in meshes])).sum(0) / vol.sum()
         merged = trimesh.util.concatenate(meshes)
-        self.surface_link, _ = trimesh.sample.sample_surface(merged, HANDLE_SURFACE_SAMPLES, seed=0)
-        self.handle_lo_link, self.handle_hi_link = merged.bounds
-        self.front_centre_link = np.asarray(front[0].pose.p) if front else np.zeros(3)
-        self.handle_style = spec.meta["handle_styles"][link_spec.name]
-        self.hinge_side = spec.meta.get("hinge_sides", {}).get(link_spec.name)
+        surface, _ = trimesh.sample.sample_surface(merged, HANDLE_SURFACE_SAMPLES, seed=0)
+        return cls(env, centroid, surface, merged.bounds, np.asarray(front[0].pose.p) if front else np.zeros(3),
+                   [-1.0, 0.0, 0.0], spec.meta["handle_styles"][link_spec.name],
+                   spec.meta.get("hinge_sides", {}).get(link_spec.name))
+
+    @classmethod
+    def from_urdf(cls, env, entry) -> "CabinetTruth":
+        """A real model (``entry``: its RealModel): the URDF's handle visuals of the target link
+        (:func:`handle_truth`). The front is the world's -x at reset, where every target is
+        closed and the loader turns cabinets to face -x, carried into the link's frame."""
+        from .sim.objects.partnet import handle_truth, read_urdf
+
+        u = env.unwrapped
+        rot = pose_matrix(u.target_link._objs[0].entity_pose)[:3, :3]
+        normal = rot.T @ np.array([-1.0, 0.0, 0.0])
+        h = handle_truth(read_urdf(entry.urdf), u.target_link.name, entry.scale, HANDLE_SURFACE_SAMPLES,
+                         front_normal=normal)
+        return cls(env, h.centroid, h.surface, h.bounds, h.front_centre, normal, "real", None)
 
     def link_pose(self) -> np.ndarray:
         return pose_matrix(self.env.unwrapped.target_link._objs[0].entity_pose)
@@ -199,7 +228,7 @@ class CabinetTruth:
             "handle_centroid": m[:3, :3] @ self.centroid_link + m[:3, 3],
             "handle_pose": self.handle_pose(m),
             "handle_surface": (self.surface_link @ m[:3, :3].T + m[:3, 3]).astype(np.float32),
-            "front_normal": m[:3, :3] @ np.array([-1.0, 0.0, 0.0]),
+            "front_normal": m[:3, :3] @ self.front_normal_link,
             "front_centre": m[:3, :3] @ self.front_centre_link + m[:3, 3],
             "camera_poses": camera_poses(self.env),
         }
@@ -207,14 +236,18 @@ class CabinetTruth:
 
 def record_cabinet_episode(env, task: str, split: str, entry, link_index: int, level: int,
                            opts: RecordOptions) -> tuple[dict, list[Frame]]:
+    """One cabinet episode on ``entry`` (a procedural entry or a RealModel); ``split`` is the
+    object label the fixture's meta carries."""
     from .sim.objects import splits
+    from .sim.objects.sources import RealModel
 
     u = env.unwrapped
     u.fixed_model_id = entry.model_id
     u.fixed_link_index = link_index
     rng = np.random.default_rng([opts.seed, level, link_index])
     obs, info = env.reset(seed=level)
-    truth = CabinetTruth(env, splits.generate(entry))
+    truth = (CabinetTruth.from_urdf(env, entry) if isinstance(entry, RealModel)
+             else CabinetTruth.from_spec(env, splits.generate(entry)))
     frames: list[Frame] = []
     step = 0
 
@@ -266,7 +299,7 @@ def record_cabinets(task: str, split: str, max_models: int, opts: RecordOptions,
 
     kind = CABINET_KIND[task]
     entries = splits.cabinet_models(kind, split)[:max_models]
-    env = gym.make(TASK_ENV_IDS[task], split=split)
+    env = gym.make(TASK_ENV_IDS[task], split=split, **_camera_kwargs(opts))
     paths = []
     try:
         for k, entry in enumerate(entries):
@@ -384,7 +417,7 @@ def record_objects(task: str, split: str, max_models: int, opts: RecordOptions, 
     from .sim.objects import dual_arm_splits
 
     entries = dual_arm_splits.dual_models(OBJECT_KIND[task], split)[:max_models]
-    env = gym.make(TASK_ENV_IDS[task], split=split)
+    env = gym.make(TASK_ENV_IDS[task], split=split, **_camera_kwargs(opts))
     paths = []
     try:
         for level, entry in enumerate(entries):
@@ -398,28 +431,109 @@ def record_objects(task: str, split: str, max_models: int, opts: RecordOptions, 
     return paths
 
 
+# ------------------------------------------------------------------------------ real objects
+def _camera_kwargs(opts: RecordOptions) -> dict:
+    return {"camera_size": tuple(opts.camera_size)} if opts.camera_size else {}
+
+
+def real_file_label(objects: str) -> str:
+    """The object label of a non-procedural source as a file name part: ``real-<folder>`` or
+    ``maniskill`` (it takes the split's place in the fixture name)."""
+    from .sim.objects.sources import describe_objects
+
+    return describe_objects(objects).replace(":", "-")
+
+
+def record_real(task: str, objects: str, object_scale: float | None, opts: RecordOptions, log) -> list[Path]:
+    """One episode per model of a real source (``objects`` as ``check_objects`` returns it), the
+    level being the model's index in the source (cabinets: target ``level % targets``). A model
+    that cannot serve the task (no target) is skipped with its reason, the others recorded."""
+    import gymnasium as gym
+
+    from .sim.objects.partnet import ModelError
+    from .sim.objects.sources import describe_objects
+
+    kwargs = {"objects": objects, **({"object_scale": object_scale} if object_scale is not None else {})}
+    env = gym.make(TASK_ENV_IDS[task], **kwargs, **_camera_kwargs(opts))
+    label, file_label = describe_objects(objects), real_file_label(objects)
+    paths = []
+    try:
+        u = env.unwrapped
+        for level, entry in enumerate(u.models):
+            t0 = time.time()
+            try:
+                if task in CABINET_KIND:
+                    link_index = level % len(u._real_targets(entry))
+                    meta, frames = record_cabinet_episode(env, task, label, entry, link_index, level, opts)
+                else:
+                    link_index = None
+                    meta, frames = record_object_episode(env, task, label, entry, level, opts)
+            except ModelError as err:
+                log(f"{task} {entry.model_id}: skipped, {err}")
+                continue
+            name = fixture_name(task, file_label, entry.model_id, link_index, level)
+            path = save_fixture(opts.out_dir / name, {**meta, "objects": label, "scale": entry.scale}, frames)
+            paths.append(path)
+            log(f"{path.name}: {len(frames)} frames, {path.stat().st_size / 1e3:.0f} kB, {time.time() - t0:.1f} s")
+    finally:
+        env.close()
+    return paths
+
+
 # ------------------------------------------------------------------------------ command line
 def build_parser() -> argparse.ArgumentParser:
+    from .evaluation.cli import _camera_size, _positive_scale
+
     p = argparse.ArgumentParser(prog="az-manipulator record", description=__doc__.split("\n\n")[0])
-    p.add_argument("--tasks", nargs="+", default=list(TASK_ENV_IDS), choices=list(TASK_ENV_IDS))
-    p.add_argument("--splits", nargs="+", default=["train", "test"], choices=["train", "test"])
+    p.add_argument("--tasks", nargs="+", default=None, choices=list(TASK_ENV_IDS),
+                   help="tasks to record (default: all four; with --objects DIR, name the folder's task)")
+    p.add_argument("--splits", nargs="+", default=["train", "test"], choices=["train", "test"],
+                   help="splits of the procedural objects (ignored with other --objects)")
     p.add_argument("--max-models", type=int, nargs=2, default=(4, 10), metavar=("TRAIN", "TEST"),
-                   help="cabinets: models recorded per split (one episode each); chairs/buckets: levels")
-    p.add_argument("--out", type=Path, default=DATA_DIR, help="output folder (default tests/data)")
+                   help="cabinets: models recorded per split (one episode each); chairs/buckets: levels "
+                        "(procedural objects; real objects record every model once)")
+    p.add_argument("--objects", default="procedural", metavar="SOURCE",
+                   help="procedural (default), maniskill (the original challenge's training objects from "
+                        "ManiSkill3's download) or a folder DIR of PartNet-Mobility model folders: one episode "
+                        "per model, level = the model's index, the model id in the file name")
+    p.add_argument("--object-scale", type=_positive_scale, default=None, metavar="S",
+                   help="scale of real models (default: the original challenge's mean scale of the task)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="output folder (default tests/data; required with real objects, whose "
+                        "fixtures must not land in the repository)")
     p.add_argument("--points", type=int, default=RecordOptions.n_points, help="points kept per frame")
+    p.add_argument("--camera-size", type=_camera_size, default=None, metavar="WxH",
+                   help="camera resolution, for tests (default: the challenge's 400x160)")
     p.add_argument("--seed", type=int, default=0)
     return p
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
-    opts = RecordOptions(out_dir=args.out, n_points=args.points, seed=args.seed)
+    from .sim.objects.sources import PROCEDURAL, ObjectSourceError, check_object_source
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    tasks = args.tasks or list(TASK_ENV_IDS)
+    try:
+        objects = check_object_source(args.objects, [TASK_ENV_IDS[t] for t in tasks], args.object_scale)
+    except ObjectSourceError as err:
+        parser.error(str(err))
+    real = objects != PROCEDURAL
+    if real and args.out is None:
+        parser.error("--out is required with real objects (their fixtures must not land in tests/data)")
+    if real and args.tasks is None and objects != "maniskill":
+        parser.error(f"--objects {args.objects}: name the task of its models with --tasks")
+    out_dir = args.out if args.out is not None else DATA_DIR
+    opts = RecordOptions(out_dir=out_dir, n_points=args.points, seed=args.seed, camera_size=args.camera_size)
 
     def log(msg: str) -> None:
         print(msg, flush=True)
 
     total = 0
-    for task in args.tasks:
+    for task in tasks:
+        if real:
+            total += len(record_real(task, objects, args.object_scale, opts, log))
+            continue
         for split in args.splits:
             n = args.max_models[0] if split == "train" else args.max_models[1]
             if task in CABINET_KIND:
@@ -430,7 +544,6 @@ def main(argv=None) -> int:
     size = sum(p.stat().st_size for p in Path(opts.out_dir).glob("*.npz")) / 1e6
     print(f"recorded {total} episodes; {opts.out_dir} holds {size:.1f} MB of fixtures")
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -227,6 +227,9 @@ def print_progress(done: int, total: int, name: str) -> None:
 
 # ---------------------------------------------------------------------------- ground truth from the URDF
 FRONT_WORDS = ("drawer_front", "door")  # visual names of a drawer's front / a door's panel ("door_frame-13")
+# Depth of the front board: what lies within this of the front's outermost face (our fronts are
+# under 2.5 cm thick; some real 'drawer_front' parts are the whole drawer box).
+FRONT_SLAB_M = 0.03
 
 
 @dataclass(frozen=True)
@@ -315,16 +318,19 @@ class HandleTruth:
     centroid: object  # (3,) handle parts' centroid (volume-weighted if all are closed, else by area)
     surface: object  # (n, 3) points sampled on the handle parts' surfaces
     bounds: object  # (2, 3) lower and upper corner of the handle parts' box
-    front_centre: object  # (3,) centre of the front's box
+    front_centre: object  # (3,) centre of the front board's box
     front_from: str  # which visuals gave the front centre
 
 
-def handle_truth(model: UrdfModel, link: str, scale: float, samples: int = 256, seed: int = 0) -> HandleTruth:
+def handle_truth(model: UrdfModel, link: str, scale: float, samples: int = 256, seed: int = 0,
+                 front_normal=None) -> HandleTruth:
     """The handle of ``link`` from the URDF: its visuals named 'handle...' are the handle (the
     same names the env's targets and handle mask use). The front centre comes from the visuals
     named like a drawer's front or a door (``FRONT_WORDS``); a door link named otherwise (a
     microwave's 'glass') is its panel, so its other non-handle visuals stand in; a link with
-    nothing but its handle falls back on the handle's centroid."""
+    nothing but its handle falls back on the handle's centroid. Given the front's outward
+    ``front_normal`` (link frame), only the board at the front's outer face counts
+    (``FRONT_SLAB_M`` deep), else the whole front's box."""
     import numpy as np
     import trimesh
 
@@ -345,8 +351,11 @@ def handle_truth(model: UrdfModel, link: str, scale: float, samples: int = 256, 
     front = [v for v in others if any(v.name.startswith(w) for w in FRONT_WORDS)]
     source = front or others
     if source:
-        lo, hi = trimesh.util.concatenate([visual_mesh(v, scale) for v in source]).bounds
-        front_centre, front_from = (lo + hi) / 2, ", ".join(v.name for v in source)
+        pts = np.asarray(trimesh.util.concatenate([visual_mesh(v, scale) for v in source]).vertices)
+        if front_normal is not None:
+            depth = pts @ (np.asarray(front_normal, float) / np.linalg.norm(front_normal))
+            pts = pts[depth >= depth.max() - FRONT_SLAB_M]
+        front_centre, front_from = (pts.min(0) + pts.max(0)) / 2, ", ".join(v.name for v in source)
     else:
         front_centre, front_from = centroid.copy(), "handle centroid (the link has no other visual)"
     return HandleTruth(link, tuple(v.name for v in handle), centroid, np.asarray(surface), np.asarray(merged.bounds),
