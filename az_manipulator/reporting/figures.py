@@ -5,7 +5,8 @@ episode. Each writes one PNG.
     az-manipulator render grasps   [--fixture F] --out grasps.png    antipodal grasp candidates
     az-manipulator render chair    [--fixture F] --out chair.png     backrest PCA, centre, mean, truth
     az-manipulator render rim      [--fixture F] --out rim.png       bucket rim slice
-    az-manipulator render keyframes --env ENV [--level L] --out strip.png   live episode key frames
+    az-manipulator render keyframes --env ENV [--level L] [--objects SOURCE [--model ID]] --out strip.png
+                                                                    live episode key frames
     az-manipulator render trees --out DIR [--config default]        each task policy's behavior tree
     az-manipulator render all --out DIR                             every fixture figure
 """
@@ -27,6 +28,9 @@ from ..perception.cloud import split_observation  # noqa: E402
 from ..perception.fixtures import fixture_paths, load_fixture  # noqa: E402
 from ..perception.grasps import sample_antipodal_grasps  # noqa: E402
 from ..perception.handle import HandleAccumulator  # noqa: E402
+from ..evaluation.cli import _camera_size, _positive_scale  # noqa: E402
+from ..sim.objects.partnet import ModelError  # noqa: E402
+from ..sim.objects.sources import ObjectSourceError, check_object_source  # noqa: E402
 
 TASK_OF_FIGURE = {"handles": "OpenCabinetDrawer", "grasps": "OpenCabinetDoor", "chair": "PushChair",
                   "rim": "MoveBucket"}
@@ -151,18 +155,32 @@ def rim(fx, out: Path) -> Path:
 
 
 def keyframes(env_id: str, level: int, out: Path, policy_spec: str = "user_solution:UserPolicy",
-              split: str = "test", max_frames: int = 6, camera_size=None) -> Path:
-    """Run one episode and keep a third-person frame whenever the policy's active node changes."""
-    import gymnasium as gym
+              split: str = "test", max_frames: int = 6, camera_size=None, objects: str | None = None,
+              object_scale: float | None = None, model_id: str | None = None) -> Path:
+    """Run one episode and keep a third-person frame whenever the policy's active node changes.
 
+    ``objects`` as ``eval --objects`` takes it; with a folder of real models ``model_id`` picks
+    one (default: the folder's first), with the other sources it fixes the level's model. The
+    env runs in the observation mode the policy declares (``obs_mode``, default point clouds)."""
     import az_manipulator  # noqa: F401
+    from ..evaluation.envs import make_env
     from ..evaluation.policy_loading import load_policy_class
+    from ..sim.objects.sources import MANISKILL, PROCEDURAL, ObjectSourceError, check_objects, folder_model_ids
 
+    objects = check_objects(objects)
+    if model_id is None and objects not in (PROCEDURAL, MANISKILL):
+        model_id = folder_model_ids(objects)[0]
     cls = load_policy_class(policy_spec)
     policy = cls(env_id)
-    env = gym.make(env_id, split=split, **({"camera_size": camera_size} if camera_size else {}))
+    obs_mode = getattr(policy, "obs_mode", "pointcloud")
+    env = make_env(env_id, split, obs_mode, camera_size, True, objects, object_scale)
     try:
-        obs, _ = env.reset(seed=level)
+        u = env.unwrapped
+        valid = [m.model_id for m in u.models]
+        if model_id is not None and model_id not in valid:
+            raise ObjectSourceError(f"--model {model_id!r} is not a model of {u.object_label}; valid: {valid}")
+        obs, _ = env.reset(seed=level, options={"model_id": model_id} if model_id is not None else None)
+        title = f"{u.TASK}, level {level}: model {u.model_id} ({u.object_label})"
         if hasattr(policy, "reset"):
             policy.reset()
         frames = [("initial", _frame(env))]
@@ -174,17 +192,18 @@ def keyframes(env_id: str, level: int, out: Path, policy_spec: str = "user_solut
             if state and state != last:
                 frames.append((f"step {info['elapsed_steps']}: {state}", _frame(env)))
                 last = state
-        frames.append((f"end: success={info['success']}", _frame(env)))
+        frames.append((f"end: success={bool(info['success'])}", _frame(env)))
     finally:
         env.close()
     if len(frames) > max_frames:
         keep = np.linspace(0, len(frames) - 1, max_frames).round().astype(int)
         frames = [frames[i] for i in keep]
-    fig, axes = plt.subplots(1, len(frames), figsize=(3.2 * len(frames), 2.8))
-    for ax, (title, img) in zip(np.atleast_1d(axes), frames):
+    fig, axes = plt.subplots(1, len(frames), figsize=(3.2 * len(frames), 3.1))
+    for ax, (name, img) in zip(np.atleast_1d(axes), frames):
         ax.imshow(img)
-        ax.set_title(title, fontsize=8)
+        ax.set_title(name, fontsize=8)
         ax.axis("off")
+    fig.suptitle(title, fontsize=9)
     return _save(fig, out)
 
 
@@ -229,6 +248,15 @@ def main(argv=None) -> int:
     p.add_argument("--level", type=int, default=0)
     p.add_argument("--policy", default="user_solution:UserPolicy")
     p.add_argument("--config", default="default", help="trees: the policy variant (paper|default)")
+    p.add_argument("--objects", default="procedural", metavar="SOURCE",
+                   help="keyframes: procedural (default, the test split), maniskill or a folder DIR of "
+                        "PartNet-Mobility model folders, as for eval")
+    p.add_argument("--object-scale", type=_positive_scale, default=None, metavar="S",
+                   help="keyframes: scale of real models (default: the original challenge's mean of the task)")
+    p.add_argument("--model", default=None, metavar="ID",
+                   help="keyframes: the model to run (default: a folder's first model; otherwise the level's)")
+    p.add_argument("--camera-size", type=_camera_size, default=None, metavar="WxH",
+                   help="keyframes: camera resolution, for tests (default: the challenge's 400x160)")
     p.add_argument("--out", type=Path, required=True, help="PNG path (a folder for 'all' and 'trees')")
     args = p.parse_args(argv)
     try:
@@ -242,11 +270,13 @@ def main(argv=None) -> int:
             if args.env is None:
                 print("az-manipulator render keyframes: give --env", file=sys.stderr)
                 return 2
-            print(keyframes(args.env, args.level, args.out, args.policy))
+            check_object_source(args.objects, [args.env], args.object_scale)
+            print(keyframes(args.env, args.level, args.out, args.policy, camera_size=args.camera_size,
+                            objects=args.objects, object_scale=args.object_scale, model_id=args.model))
         else:
             fx = _fixture(args.fixture, TASK_OF_FIGURE[args.figure])
             print(FIXTURE_FIGURES[args.figure](fx, args.out))
-    except FileNotFoundError as err:
+    except (FileNotFoundError, ObjectSourceError, ModelError) as err:
         print(f"az-manipulator render: {err}", file=sys.stderr)
         return 2
     return 0
