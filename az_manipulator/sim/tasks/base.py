@@ -23,7 +23,7 @@ from mani_skill.utils.structs.types import SceneConfig, SimConfig
 
 from ... import obs_format
 from .. import contract as C
-from ..objects.partnet import find_urdf
+from ..objects.partnet import ModelError, find_urdf
 from ..objects.sources import PROCEDURAL, RealModel, check_objects, check_scale, describe_objects, real_models
 from ..observation import SegmentationIds, capture_pointcloud, link_entity_ids
 from ..robots.mobile_panda import CAMERA_MOUNT_LINK, camera_local_pose
@@ -58,8 +58,10 @@ class ChallengeEnv(BaseEnv):
         kwargs.setdefault("render_backend", "gpu" if need_render else "none")
         kwargs.setdefault("sim_backend", "physx_cpu")
         robot = "ms1_mobile_panda_single_arm" if self.arms == "single" else "ms1_mobile_panda_dual_arm"
+        self._constructing = True
         super().__init__(*args, robot_uids=robot, obs_mode="pointcloud" if obs_mode == "pointcloud" else "none",
                          control_mode="challenge", **kwargs)
+        self._constructing = False
 
     # ------------------------------------------------------------------ configuration
     @property
@@ -145,13 +147,30 @@ class ChallengeEnv(BaseEnv):
         if isinstance(seed, (list, tuple)):
             seed = seed[0]
         level = int(seed)
-        plan = self._plan_level(level, options.pop("model_id", None))
+        model_id = options.pop("model_id", None)
+        try:
+            plan = self._plan_level(level, model_id)
+        except ModelError:
+            # ManiSkill's constructor resets once (seed 2022) to build a scene: a model that cannot
+            # serve the task fails its own episodes, not the construction of the env.
+            if not self._constructing or model_id is not None or self.fixed_model_id is not None:
+                raise
+            plan = self._first_servable_plan(level)
         if plan["load_key"] != self._loaded_key:
             options["reconfigure"] = True
         self.level, self._plan = level, plan
         return super().reset(seed=level, options=options)
 
     # ------------------------------------------------------------------ scene
+    def _first_servable_plan(self, level: int) -> dict:
+        err = None
+        for m in self.models:
+            try:
+                return self._plan_level(level, m.model_id)
+            except ModelError as e:
+                err = e
+        raise err
+
     def _load_agent(self, options: dict):
         super()._load_agent(options, sapien.Pose(p=[0, 0, 0]))
 
