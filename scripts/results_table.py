@@ -56,7 +56,7 @@ def per_object_rows(records: list[dict]) -> list[str]:
     for (env, split, config), recs in group_by_variant(records).items():
         by = defaultdict(list)
         for r in recs:
-            by[r.get("model_id") or "?"].append(bool(r["success"]))
+            by[r.get("model") or r.get("model_id") or "?"].append(bool(r["success"]))  # a folder run names its model
         lines.append(f"| {env} | {split} | {config} | "
                      + ", ".join(f"{m}: {sum(v)}/{len(v)}" for m, v in sorted(by.items())) + " |")
     return lines
