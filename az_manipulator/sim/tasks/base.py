@@ -12,6 +12,7 @@ import numpy as np
 import sapien
 import torch
 from gymnasium import spaces
+from gymnasium.utils import seeding
 from scipy.spatial.transform import Rotation
 
 from mani_skill.envs.sapien_env import BaseEnv
@@ -28,6 +29,8 @@ OBS_MODES = ("pointcloud", "agent")
 SPLITS = ("train", "test")
 ROBOT_GROUND_BIT = 30  # collision group 2 bit shared by robot links and the ground
 FINGERTIP_OFFSET = np.array([0.0, 0.0, 0.045])  # finger link frame -> middle of the finger pad
+LEVEL_SEED_LIMIT = 2**31  # an unseeded reset draws its level from [0, this)
+FLOAT32_MAX = float(np.finfo(np.float32).max)  # a state beyond this cannot be observed as float32
 
 
 class ChallengeEnv(BaseEnv):
@@ -102,16 +105,30 @@ class ChallengeEnv(BaseEnv):
         return self._task_plan(rng, level)
 
     def reset(self, seed=None, options=None):
+        """``reset(seed=level)`` plays that level and seeds ``np_random`` with it (gymnasium's
+        rule); ``reset()`` draws its level from ``np_random``, so ``reset(seed=s)`` followed by
+        ``reset()`` repeats the same two levels every time.
+
+        The loaded scene is reused when the level keeps its model, unless the task sets
+        ``REBUILD_ON_RESET`` (its reset runs physics, whose outcome depends on the contacts
+        PhysX remembers) or the physics blew up; ``options["reconfigure"]=True`` forces a rebuild."""
         options = dict(options or {})
-        if seed is None:
-            seed = int(np.random.default_rng().integers(2**31))
         if isinstance(seed, (list, tuple)):
             seed = seed[0]
-        level = int(seed)
+        if seed is not None:
+            self._np_random, self._np_random_seed = seeding.np_random(int(seed))
+            level = int(seed)
+        else:
+            level = int(self.np_random.integers(LEVEL_SEED_LIMIT))
         plan = self._plan_level(level)
-        if plan["load_key"] != self._loaded_key:
+        if plan["load_key"] != self._loaded_key or self._unstable_reason is not None or self.REBUILD_ON_RESET:
             options["reconfigure"] = True
+        if options.get("reconfigure"):
+            self._load_poses = None
         self.level, self._plan = level, plan
+        self._unstable_reason = None
+        self._last_obs_good = None
+        self._probes = None  # the scene may be rebuilt
         return super().reset(seed=level, options=options)
 
     # ------------------------------------------------------------------ scene
@@ -130,6 +147,7 @@ class ChallengeEnv(BaseEnv):
         self.robot_ids = SegmentationIds(entity_ids=link_entity_ids(self.agent.robot.get_links()))
 
     def _initialize_episode(self, env_idx, options):
+        self._restore_load_poses()
         plan = self._plan
         qpos = self.agent.start_qpos(plan["robot_xy"], plan["robot_yaw"], C.START_HEIGHT[self.TASK])
         self._set_robot_qpos(qpos)
@@ -138,6 +156,7 @@ class ChallengeEnv(BaseEnv):
         self._flags = {}
         self._prev_poses = self._task_tracked_poses()
         self.agent.controller.reset()
+        self._refresh_link_poses()
 
     def _set_robot_qpos(self, qpos_action_order: np.ndarray):
         art = self.agent.robot._objs[0]
@@ -149,8 +168,73 @@ class ChallengeEnv(BaseEnv):
         art.set_qvel(np.zeros_like(q))
         art.set_qf(np.zeros_like(q))
 
+    # ------------------------------------------------------------------ stability
+    # A task whose reset steps the physics (MoveBucket settles its ball) must rebuild the scene
+    # on every reset to replay a level exactly: the settling depends on remembered contacts.
+    REBUILD_ON_RESET = False
+    # Set by the stability check after a control step whose physics left a non-finite state:
+    # the episode ends there (``info["sim_unstable"]``) and the last good observation is returned.
+    _unstable_reason: str | None = None
+    _last_obs_good: dict | None = None
+    _probes: list | None = None
+    _load_poses: dict | None = None  # articulation name -> root pose when the scene was built
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = super().step(action)
+        if self._unstable_reason is not None:  # the observation check may find it after evaluate()
+            info.update(sim_unstable_flags(self._unstable_reason))
+            terminated = torch.ones_like(terminated)
+        return obs, reward, terminated, truncated, info
+
+    def _physics_probes(self) -> list:
+        """(name, getter of its state arrays) for every articulation and dynamic body, built once
+        per scene."""
+        if self._probes is None:
+            probes = [(name, _articulation_state(a)) for name, a in self._articulations()]
+            probes += [(b.entity.name, _body_state(b)) for b in self.scene.px.get_rigid_dynamic_components()]
+            self._probes = probes
+        return self._probes
+
+    def _restore_load_poses(self) -> None:
+        """Every articulation's root back where the scene was built (set on the first episode
+        too, so that every episode starts alike): a fixed-root cabinet otherwise drifts by
+        0.3 um per episode and a reused scene would not replay a level."""
+        if self._load_poses is None:
+            self._load_poses = {name: art.get_root_pose() for name, art in self._articulations()}
+        for name, art in self._articulations():
+            art.set_root_pose(self._load_poses[name])
+            art.set_root_linear_velocity(np.zeros(3))
+            art.set_root_angular_velocity(np.zeros(3))
+
+    def _refresh_link_poses(self) -> None:
+        """Setting joint positions leaves PhysX's link poses from before until the next step, and
+        the first step then starts from a mix of old and new state (the drawer's first step
+        differed in the 13th digit between two resets of one level). Setting each root pose
+        again recomputes its links (PhysX moves a root by up to 0.3 um doing so; the same in
+        every episode, since the roots started from their load poses)."""
+        for _, art in self._articulations():
+            art.set_root_pose(art.get_root_pose())
+
+    def _articulations(self) -> list:
+        links = self.scene.px.get_articulation_link_components()
+        return [(a.name, a) for a in {id(lk.articulation): lk.articulation for lk in links}.values()]
+
+    def _find_unstable_state(self) -> str | None:
+        """Why the physics state is unusable (a NaN / inf, or a value float32 cannot hold), or None."""
+        for name, state in self._physics_probes():
+            for what, values in state().items():
+                bad = ~(np.abs(np.asarray(values, np.float64)) <= FLOAT32_MAX)  # NaN fails too
+                if np.any(bad):
+                    return f"non-finite {what} of {name} at index {np.flatnonzero(bad).tolist()}"
+        return None
+
     # ------------------------------------------------------------------ success
     def _after_control_step(self):
+        if self._unstable_reason is None:
+            self._unstable_reason = self._find_unstable_state()
+        if self._unstable_reason is not None:
+            self._hold = 0  # nothing in a blown-up scene counts as success
+            return
         poses = self._task_tracked_poses()
         flags = self._task_flags(self._prev_poses, poses)
         self._prev_poses = poses
@@ -159,13 +243,16 @@ class ChallengeEnv(BaseEnv):
         self._hold = self._hold + 1 if ok else 0
 
     def evaluate(self) -> dict:
-        if not self._flags:  # at reset: flags of the initial state, nothing held yet
+        if not self._flags and self._unstable_reason is None:  # at reset: flags of the initial state
             poses = self._task_tracked_poses()
             self._flags = self._task_flags(poses, poses)
         out = {k: torch.tensor([bool(v)]) for k, v in self._flags.items() if isinstance(v, (bool, np.bool_))}
         out.update({k: torch.tensor([float(v)]) for k, v in self._flags.items() if not isinstance(v, (bool, np.bool_))})
         out["success"] = torch.tensor([self._hold >= C.SUCCESS_HOLD_STEPS])
         out["hold_steps"] = torch.tensor([self._hold])
+        out["sim_unstable"] = torch.tensor([False])
+        if self._unstable_reason is not None:
+            out.update(sim_unstable_flags(self._unstable_reason))
         return out
 
     def compute_sparse_reward(self, obs, action, info):
@@ -173,11 +260,19 @@ class ChallengeEnv(BaseEnv):
 
     # ------------------------------------------------------------------ observation
     def get_obs(self, info=None, unflattened=False):
-        obs = {"agent": self.agent_vector()}
+        agent = self.agent_vector()
+        if self._unstable_reason is None and not np.all(np.isfinite(agent)):
+            bad = np.flatnonzero(~np.isfinite(agent)).tolist()
+            self._unstable_reason = f"non-finite agent observation at index {bad}"
+        if self._unstable_reason is not None and self._last_obs_good is not None:
+            return copy_observation(self._last_obs_good)  # never NaN to the policy
+        obs = {"agent": agent}
         if self.challenge_obs_mode == "pointcloud":
             self.scene.update_render(update_sensors=True, update_human_render_cameras=False)
             cams = [s.camera._render_cameras[0] for s in self._sensors.values()]
             obs["pointcloud"] = capture_pointcloud(cams, self._task_masks())
+        if self._unstable_reason is None:
+            self._last_obs_good = obs
         return obs
 
     def _flatten_raw_obs(self, obs):
@@ -199,6 +294,13 @@ class ChallengeEnv(BaseEnv):
     @property
     def observation_space(self):
         return self.single_observation_space
+
+    @property
+    def metadata(self):
+        """The render modes that work without a display ("human" opens a viewer window;
+        "sensors" shows the cameras, which the state-only mode does not have)."""
+        modes = ["rgb_array", "all"] + (["sensors"] if self.challenge_obs_mode == "pointcloud" else [])
+        return {"render_modes": modes, "render_fps": C.POLICY_FREQ}
 
     def agent_vector(self) -> np.ndarray:
         art = self.agent.robot._objs[0]
@@ -253,6 +355,32 @@ class ChallengeEnv(BaseEnv):
 
     def _task_masks(self) -> list[SegmentationIds]:
         raise NotImplementedError
+
+
+def sim_unstable_flags(reason: str) -> dict:
+    """The info entries of an episode the physics blew up in."""
+    return {"sim_unstable": torch.tensor([True]), "sim_unstable_reason": reason, "success": torch.tensor([False])}
+
+
+def copy_observation(obs: dict) -> dict:
+    return {k: copy_observation(v) if isinstance(v, dict) else np.array(v, copy=True) for k, v in obs.items()}
+
+
+def _articulation_state(art):
+    def state() -> dict:
+        pose = art.get_root_pose()
+        return {"qpos": art.get_qpos(), "qvel": art.get_qvel(), "root position": pose.p,
+                "root orientation": pose.q, "root linear velocity": art.get_root_linear_velocity(),
+                "root angular velocity": art.get_root_angular_velocity()}
+    return state
+
+
+def _body_state(body):
+    def state() -> dict:
+        pose = body.entity_pose
+        return {"position": pose.p, "orientation": pose.q, "linear velocity": body.linear_velocity,
+                "angular velocity": body.angular_velocity}
+    return state
 
 
 def is_static(prev: sapien.Pose, now: sapien.Pose, max_v: float, max_ang_v: float) -> bool:

@@ -140,6 +140,8 @@ class MoveBucketEnv(ChallengeEnv):
         self.ball = builder.build(name="ball")
 
     # ------------------------------------------------------------------ reset
+    REBUILD_ON_RESET = True  # _settle() steps the physics: a reused scene would settle differently
+
     def _task_initialize(self, plan):
         art = self.bucket._objs[0]
         art.set_qpos(np.array([lo for lo, _ in self.handle_limits]))  # handle at its (shrunk) lower limit

@@ -50,6 +50,13 @@ class ChallengeWrapper(gym.Wrapper):
         obs, reward, terminated, truncated, info = self.env.step(action)
         return obs, float(_plain(reward)), bool(_plain(terminated)), bool(_plain(truncated)), self._info(info)
 
+    def render(self):
+        """The frame of ``render_mode`` as numpy: (H, W, 3) uint8 for one env."""
+        frame = _plain(self.env.render())
+        if isinstance(frame, np.ndarray) and frame.ndim == 4 and frame.shape[0] == 1:
+            frame = frame[0]
+        return frame
+
     def _info(self, info):
         out = {k: _plain(v) for k, v in info.items()}
         base = self.env.unwrapped
@@ -65,6 +72,8 @@ def _load_class(path: str):
 
 def make_challenge_env(env_class: str, **kwargs):
     cls = _load_class(env_class)
+    if kwargs.get("render_mode") is not None and kwargs.get("render") is None:
+        kwargs["render"] = True  # a render mode needs the renderer, state-only obs mode or not
     try:
         env = cls(**kwargs)
     except RuntimeError as err:
