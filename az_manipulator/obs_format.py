@@ -77,8 +77,34 @@ class ObservationError(ValueError):
     """A malformed observation (wrong structure, not a missing detection)."""
 
 
+REAL_KINDS = "biuf"  # numpy dtype kinds an observation array may have: bool, int, uint, float
+
+
+def _real_array(value, name: str) -> np.ndarray:
+    """``value`` as an array of real numbers, or :class:`ObservationError` naming ``name``."""
+    try:
+        arr = np.asarray(value)
+    except Exception as err:  # noqa: BLE001 - whatever cannot be an array is malformed
+        raise ObservationError(f"{name} is not an array ({type(value).__name__}: {err})") from None
+    if arr.dtype.kind not in REAL_KINDS:
+        raise ObservationError(f"{name} has dtype {arr.dtype}; allowed: bool, integer or floating-point numbers")
+    return arr
+
+
+def check_agent_observation(obs, task: str) -> None:
+    """:func:`check_observation` for a state-only observation (``obs_mode="agent"``)."""
+    if not isinstance(obs, dict) or "agent" not in obs:
+        have = sorted(obs) if isinstance(obs, dict) else type(obs).__name__
+        raise ObservationError(f"observation must be a dict with 'agent', got {have}")
+    want = agent_layout(TASK_ARMS[task])["_size"].stop
+    agent = _real_array(obs["agent"], "obs['agent']")
+    if agent.shape != (want,):
+        raise ObservationError(f"obs['agent'] must have shape ({want},) for {task}, got {agent.shape}")
+
+
 def check_observation(obs, task: str) -> None:
-    """Raise :class:`ObservationError` naming what is wrong with a challenge observation."""
+    """Raise :class:`ObservationError` naming what is wrong with a challenge observation's
+    structure: keys, shapes, dtypes (not its values: NaN is the policy's business)."""
     if not isinstance(obs, dict):
         raise ObservationError(f"observation must be a dict with 'agent' and 'pointcloud', got {type(obs).__name__}")
     for key in ("agent", "pointcloud"):
@@ -86,13 +112,15 @@ def check_observation(obs, task: str) -> None:
             raise ObservationError(f"observation lacks key {key!r} (has {sorted(obs)}); is obs_mode 'pointcloud'?")
     pc = obs["pointcloud"]
     if not isinstance(pc, dict) or any(k not in pc for k in ("xyz", "rgb", "seg")):
-        raise ObservationError("obs['pointcloud'] must be a dict with 'xyz', 'rgb', 'seg'")
-    n = len(pc["xyz"])
-    k = len(TASK_SEG[task])
-    arms = TASK_ARMS[task]
-    want = agent_layout(arms)["_size"].stop
-    if np.shape(obs["agent"]) != (want,):
-        raise ObservationError(f"obs['agent'] must have shape ({want},) for {task}, got {np.shape(obs['agent'])}")
-    if np.shape(pc["xyz"]) != (n, 3) or np.shape(pc["rgb"]) != (n, 3) or np.shape(pc["seg"]) != (n, k):
-        raise ObservationError(f"pointcloud shapes must be xyz (N,3), rgb (N,3), seg (N,{k}); got "
-                               f"{np.shape(pc['xyz'])}, {np.shape(pc['rgb'])}, {np.shape(pc['seg'])}")
+        have = sorted(pc) if isinstance(pc, dict) else type(pc).__name__
+        raise ObservationError(f"obs['pointcloud'] must be a dict with 'xyz', 'rgb', 'seg'; got {have}")
+    check_agent_observation(obs, task)
+    xyz = _real_array(pc["xyz"], "obs['pointcloud']['xyz']")
+    if xyz.ndim != 2 or xyz.shape[1] != 3:
+        raise ObservationError(f"obs['pointcloud']['xyz'] must have shape (N, 3), got {xyz.shape}")
+    n, k = len(xyz), len(TASK_SEG[task])
+    for key, cols in (("rgb", 3), ("seg", k)):
+        arr = _real_array(pc[key], f"obs['pointcloud'][{key!r}]")
+        if arr.shape != (n, cols):
+            raise ObservationError(f"obs['pointcloud'][{key!r}] must have shape ({n}, {cols}) for {task} "
+                                   f"(N = {n} points in xyz), got {arr.shape}")

@@ -112,6 +112,9 @@ class RobotModel:
         q = np.asarray(q, dtype=float)
         if q.shape != (self.nq,):
             raise ValueError(f"joint vector must have shape ({self.nq},), got {q.shape}")
+        if not np.all(np.isfinite(q)):  # Drake's SetPositions would abort the whole process
+            bad = [self.joint_names[i] for i in np.flatnonzero(~np.isfinite(q))]
+            raise ValueError(f"joint vector has non-finite values at {bad}")
         out = np.empty(self.nq)
         out[self.drake_index] = q
         return out

@@ -93,12 +93,7 @@ class DualArmPolicy(Policy):
         self.controller = JointController(self.arms, control_config(self.cfg.control.yaw_kp, self.cfg.control.yaw_ki))
         self.arm_joint_mask = arm_joints_only()
 
-    def act(self, obs: dict) -> np.ndarray:
-        action = super().act(obs)
-        self.failure_reason = self._why()
-        return action
-
-    def _why(self) -> str | None:
+    def report_failure(self) -> str | None:
         """What an episode ending now failed on: the active leaf, and the last failure if any."""
         tip = self.runner.root.tip()
         active = f"{tip.name}: {tip.feedback_message}" if tip is not None and tip.feedback_message else \

@@ -81,12 +81,7 @@ class OpenCabinetPolicy(Policy):
             return task  # a failed root restarts on the next tick: the episode's time is used
         return Selector(f"{name}OrGiveUp", memory=True, children=[task, self.motions.hold_still("GaveUp")])
 
-    def act(self, obs: dict) -> np.ndarray:
-        action = super().act(obs)
-        self.failure_reason = self._tag_failure()
-        return action
-
-    def _tag_failure(self) -> str | None:
+    def report_failure(self) -> str | None:
         """Where the tree is now and the last thing that failed: what an episode that ends here
         failed on. None while nothing has failed and the tree is still on its way."""
         last = self.runner.last_failure_message

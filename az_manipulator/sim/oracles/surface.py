@@ -112,10 +112,6 @@ class PerfectViewOracle:
         self.env = getattr(env, "unwrapped", env)
         self.sampler = SurfaceSampler(getattr(self.env, self.OBJECT_ATTR))  # a new model may load each episode
 
-    def reset(self) -> None:
-        super().reset()
-        self._checked = True  # an "agent" observation: no cloud to check
-
     def object_surface(self) -> np.ndarray:
         if self.env is None or self.sampler is None:
             raise RuntimeError(f"{type(self).__name__} needs bind_env(env.unwrapped) before act()")
