@@ -27,6 +27,10 @@ class InvalidAction(ValueError):
     pass
 
 
+class SimulatorUnstable(RuntimeError):
+    """The env ended the episode because its physics produced a non-finite state."""
+
+
 def check_action(action, shape: tuple[int, ...]) -> np.ndarray:
     try:
         a = np.asarray(action, dtype=np.float32)
@@ -65,6 +69,8 @@ def latency_stats(latencies_s: list[float]) -> dict | None:
 def describe_error(where: str, err: BaseException) -> dict:
     if isinstance(err, InvalidAction):
         reason = f"invalid action: {err}"
+    elif isinstance(err, SimulatorUnstable):
+        reason = f"simulator unstable: {err}"
     elif where in SIMULATOR_PHASES:
         reason = f"simulator error ({where}): {type(err).__name__}"
     else:
@@ -111,6 +117,9 @@ def run_episode(env, policy, task: dict, record: dict, video=None) -> dict:
             phase = "env_step"
             obs, _reward, terminated, truncated, info = env.step(action)
             record["steps"] += 1
+            if info.get("sim_unstable"):  # the env ended it; the worker rebuilds the simulator
+                record["terminated"] = True
+                raise SimulatorUnstable(str(info.get("sim_unstable_reason", "non-finite physics state")))
             _film(video, env, task, record["steps"], policy)
             if terminated or truncated:
                 record["terminated"], record["truncated"] = bool(terminated), bool(truncated)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import selectors
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -18,6 +19,16 @@ from .backend import Event
 from .worker import PINNED_THREADS, WorkerSettings
 
 LOG_TAIL_CHARS = 3000
+
+
+def exit_description(code: int | None) -> str:
+    """``exit code 3``, or ``killed by SIGABRT`` for a process a signal ended (negative code)."""
+    if code is not None and code < 0:
+        try:
+            return f"killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exit code {code}"
 
 
 class _Proc:
@@ -108,8 +119,8 @@ class ProcessBackend:
 
     def _died(self, worker: int) -> Event:
         proc = self._procs[worker]
-        code = proc.popen.poll()
-        return Event(worker, "died", {"reason": f"worker process died (exit code {code})", "log_tail": proc.log_tail()})
+        reason = f"worker process died ({exit_description(proc.popen.poll())})"
+        return Event(worker, "died", {"reason": reason, "log_tail": proc.log_tail()})
 
     def poll(self, timeout: float) -> list[Event]:
         events, self._queued = self._queued, []
