@@ -90,12 +90,15 @@ def clean_pointcloud(pc: dict, max_abs_coord_m: float) -> tuple[dict, int]:
     No copy when nothing needs changing (the common case)."""
     with np.errstate(over="ignore", invalid="ignore"):
         xyz = np.asarray(pc["xyz"], dtype=np.float32)  # float64 beyond float32 becomes inf: dropped
-        keep = np.all(np.abs(xyz) <= max_abs_coord_m, axis=1)  # NaN fails the comparison
+        # Two reductions decide the common case (NaN propagates into them and fails the test);
+        # the per-point mask (3x slower at 192k points) only when some point is bad.
+        all_good = len(xyz) == 0 or (xyz.min() >= -max_abs_coord_m and xyz.max() <= max_abs_coord_m)
+        keep = None if all_good else np.all(np.abs(xyz) <= max_abs_coord_m, axis=1)
     seg = np.asarray(pc["seg"])
     if seg.dtype != bool:
         seg = np.nan_to_num(seg.astype(np.float64), nan=0.0) != 0  # a mask entry is a finite non-zero
     rgb = pc["rgb"]
-    dropped = int(len(keep) - np.count_nonzero(keep))
+    dropped = 0 if keep is None else int(len(keep) - np.count_nonzero(keep))
     if dropped:
         xyz, rgb, seg = xyz[keep], np.asarray(rgb)[keep], seg[keep]
     return {"xyz": xyz, "rgb": rgb, "seg": seg}, dropped
