@@ -198,7 +198,7 @@ class ChallengeEnv(BaseEnv):
     def _restore_load_poses(self) -> None:
         """Every articulation's root back where the scene was built (set on the first episode
         too, so that every episode starts alike): a fixed-root cabinet otherwise drifts by
-        0.3 um per episode and a reused scene would not replay a level."""
+        0.1 um per episode and a reused scene would not replay a level."""
         if self._load_poses is None:
             self._load_poses = {name: art.get_root_pose() for name, art in self._articulations()}
         for name, art in self._articulations():
