@@ -14,7 +14,7 @@ import signal
 import sys
 from pathlib import Path
 
-from .envs import SPLITS, EnvSpecError, check_env_id, expand_env_args, short_name
+from .envs import ROBOT_VISUALS, SPLITS, EnvSpecError, check_env_id, expand_env_args, short_name
 from .levels import LevelSpecError, parse_levels, read_level_file
 from .policy_loading import PolicyFactory, PolicySpecError
 from .variants import VariantError, find_variant
@@ -55,6 +55,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="wall-clock limit per episode; its worker is killed past it (default %(default)g)")
     p.add_argument("--camera-size", type=_camera_size, default=None, metavar="WxH",
                    help="camera resolution, for tests (default: the challenge's 400x160)")
+    p.add_argument("--robot-visual", choices=ROBOT_VISUALS, default=None,
+                   help="robot visual meshes: light (decimated, the tasks' default) or full (as shipped)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
@@ -97,7 +99,8 @@ def options_from_args(args):
     return EvalOptions(envs=envs, split=args.split, levels=levels, out_dir=Path(args.out), policy=args.policy,
                        config=args.config, workers=args.workers, backend=args.backend, ray_address=args.ray_address,
                        record_video=args.record_video, episode_timeout_s=args.episode_timeout,
-                       camera_size=args.camera_size, progress=not args.no_progress)
+                       camera_size=args.camera_size, progress=not args.no_progress,
+                       robot_visual=args.robot_visual)
 
 
 def _sigterm_as_interrupt(signum, frame):

@@ -9,6 +9,7 @@ import importlib
 import importlib.util
 
 SPLITS = ("train", "test")
+ROBOT_VISUALS = ("light", "full")  # the tasks' robot_visual kwarg (sim.robots.urdf), named without the simulator
 
 
 class EnvSpecError(ValueError):
@@ -68,7 +69,8 @@ def check_env_id(env_id: str) -> None:
             raise EnvSpecError(f"env {env_id!r} is registered but its task module {module!r} does not exist yet")
 
 
-def make_env(env_id: str, split: str, obs_mode: str, camera_size: tuple[int, int] | None, render: bool):
+def make_env(env_id: str, split: str, obs_mode: str, camera_size: tuple[int, int] | None, render: bool,
+             robot_visual: str | None = None):
     import gymnasium as gym
 
     if ":" in env_id:
@@ -78,4 +80,6 @@ def make_env(env_id: str, split: str, obs_mode: str, camera_size: tuple[int, int
         kwargs["camera_size"] = tuple(camera_size)
     if render and obs_mode == "agent":  # point-cloud envs render anyway
         kwargs["render"] = True
+    if robot_visual is not None:  # else the task's default (light); fakes in tests take no such kwarg
+        kwargs["robot_visual"] = robot_visual
     return gym.make(short_name(env_id), **kwargs)

@@ -33,6 +33,7 @@ class EvalOptions:
     episode_timeout_s: float | None = None
     camera_size: tuple[int, int] | None = None
     progress: bool = True
+    robot_visual: str | None = None  # None: the task's default
 
 
 @dataclass
@@ -76,6 +77,7 @@ def run_evaluation(opts: EvalOptions) -> EvalOutcome:
 def _run(opts: EvalOptions, todo: list[dict], log: EpisodeLog, outcome: EvalOutcome) -> bool:
     settings = WorkerSettings(policy=opts.policy, config=opts.config, camera_size=opts.camera_size,
                               record_video=opts.record_video, video_dir=str(Path(opts.out_dir) / "videos"),
+                              robot_visual=opts.robot_visual,
                               sys_path=[str(Path(p).resolve()) if p else str(Path.cwd()) for p in sys.path])
     n_workers = max(1, min(opts.workers, len(todo)))
     backend = make_backend(opts.backend, n_workers, settings, Path(opts.out_dir) / "logs", opts.ray_address)

@@ -27,6 +27,7 @@ class WorkerSettings:
     record_video: bool = False
     video_dir: str | None = None
     sys_path: list[str] = field(default_factory=list)
+    robot_visual: str | None = None
 
     def to_json(self) -> str:
         return json.dumps(asdict(self))
@@ -86,7 +87,8 @@ class EpisodeWorker:
         try:
             if self._env is None:
                 mode = self._policy.obs_mode if self._policy else self._factory.declared_obs_mode(name)
-                self._env = make_env(task["env"], task["split"], mode, s.camera_size, s.record_video)
+                self._env = make_env(task["env"], task["split"], mode, s.camera_size, s.record_video,
+                                     s.robot_visual)
         except Exception as err:  # noqa: BLE001
             self._drop_env()
             raise _SetupFailed("env_init", err) from err

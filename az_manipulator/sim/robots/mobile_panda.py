@@ -10,7 +10,7 @@ from mani_skill.agents.registration import register_agent
 
 from .. import contract as C
 from .controller import ChallengeControllerConfig
-from .urdf import robot_urdf
+from .urdf import check_robot_visual, robot_urdf
 
 from ...obs_format import SINGLE_ARM_JOINTS, DUAL_ARM_JOINTS
 CAMERA_MOUNT_LINK = "mobile_base"  # after the yaw joint, below the height actuator
@@ -33,6 +33,7 @@ def finger_material_config(sides) -> dict:
 
 class _MobilePanda(BaseAgent):
     arms = "single"
+    visual = "full"  # which visual meshes, in ROBOT_VISUALS
     joint_names: list[str] = SINGLE_ARM_JOINTS
     fix_root_link = True
     # The URDF's body and arm meshes overlap at rest; with self-collision on, the first step
@@ -40,7 +41,7 @@ class _MobilePanda(BaseAgent):
     disable_self_collisions = True
 
     def __init__(self, *args, **kwargs):
-        self.urdf_path = str(robot_urdf(self.arms))
+        self.urdf_path = str(robot_urdf(self.arms, self.visual))
         self.urdf_config = finger_material_config(["right"] if self.arms == "single" else ["right", "left"])
         super().__init__(*args, **kwargs)
 
@@ -75,3 +76,26 @@ class MobilePandaDualArm(_MobilePanda):
     uid = "ms1_mobile_panda_dual_arm"
     arms = "dual"
     joint_names = DUAL_ARM_JOINTS
+
+
+# ManiSkill builds the agent from its registered class alone, so each visual is its own uid.
+@register_agent()
+class MobilePandaSingleArmLight(MobilePandaSingleArm):
+    uid = "ms1_mobile_panda_single_arm_light"
+    visual = "light"
+
+
+@register_agent()
+class MobilePandaDualArmLight(MobilePandaDualArm):
+    uid = "ms1_mobile_panda_dual_arm_light"
+    visual = "light"
+
+
+def agent_uid(arms: str, robot_visual: str) -> str:
+    """Registered agent uid of the mobile panda with ``arms`` and ``robot_visual`` meshes."""
+    check_robot_visual(robot_visual)
+    agents = {("single", "full"): MobilePandaSingleArm, ("dual", "full"): MobilePandaDualArm,
+              ("single", "light"): MobilePandaSingleArmLight, ("dual", "light"): MobilePandaDualArmLight}
+    if (arms, robot_visual) not in agents:
+        raise ValueError(f"arms must be 'single' or 'dual', got {arms!r}")
+    return agents[arms, robot_visual].uid

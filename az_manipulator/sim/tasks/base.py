@@ -22,7 +22,7 @@ from mani_skill.utils.structs.types import SceneConfig, SimConfig
 from ... import obs_format
 from .. import contract as C
 from ..observation import SegmentationIds, capture_pointcloud, link_entity_ids
-from ..robots.mobile_panda import CAMERA_MOUNT_LINK, camera_local_pose
+from ..robots.mobile_panda import CAMERA_MOUNT_LINK, agent_uid, camera_local_pose
 
 OBS_MODES = ("pointcloud", "agent")
 SPLITS = ("train", "test")
@@ -39,21 +39,26 @@ class ChallengeEnv(BaseEnv):
     SOLVER_POSITION_ITERATIONS = 15
 
     def __init__(self, *args, obs_mode: str = "pointcloud", camera_size: tuple[int, int] | None = None,
-                 render: bool | None = None, **kwargs):
+                 render: bool | None = None, robot_visual: str = "light", **kwargs):
         if obs_mode not in OBS_MODES:
             raise ValueError(f"obs_mode must be one of {OBS_MODES}, got {obs_mode!r}")
         self.challenge_obs_mode = obs_mode
         self.camera_size = tuple(camera_size) if camera_size else (C.CAMERA_WIDTH, C.CAMERA_HEIGHT)
         self.arms = obs_format.TASK_ARMS[self.TASK]
+        robot = agent_uid(self.arms, robot_visual)  # checks robot_visual
+        self.robot_visual = robot_visual
         self.level: int | None = None
         self._plan: dict | None = None
         self._loaded_key = None
         self._hold = 0
         self._flags: dict[str, bool] = {}
-        need_render = obs_mode == "pointcloud" if render is None else render
-        kwargs.setdefault("render_backend", "gpu" if need_render else "none")
+        if render is None:  # point clouds need the renderer, and so does a render_mode's camera
+            render = obs_mode == "pointcloud" or kwargs.get("render_mode") is not None
+        elif not render and kwargs.get("render_mode") is not None:
+            raise ValueError(f"render=False cannot serve render_mode={kwargs['render_mode']!r}; "
+                             "drop render=False (or pass render=True) to render the third-person camera")
+        kwargs.setdefault("render_backend", "gpu" if render else "none")
         kwargs.setdefault("sim_backend", "physx_cpu")
-        robot = "ms1_mobile_panda_single_arm" if self.arms == "single" else "ms1_mobile_panda_dual_arm"
         super().__init__(*args, robot_uids=robot, obs_mode="pointcloud" if obs_mode == "pointcloud" else "none",
                          control_mode="challenge", **kwargs)
 
