@@ -18,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-# Triangles per visual mesh file (a link's whole mesh, all its coloured parts together): the
-# budget that keeps the robot's mask points within ~1 mm of the full meshes' (see
-# tests/test_robot_visual.py) while the robot costs a small part of a rendered step.
-LIGHT_FACES_PER_MESH = 2000
+# Triangles per visual mesh file (a link's whole mesh, all its coloured parts together). At 1000
+# the robot's mask points stay within ~0.7 mm of the full meshes' (tests/test_robot_visual.py;
+# 2000: 0.3 mm, 500: 1.3 mm, 100: 4 mm) and the robot's 270k triangles become ~16k.
+LIGHT_FACES_PER_MESH = 1000
 # A coloured part at or below this many triangles is kept whole (small badges, buttons).
 KEEP_PART_FACES = 100
 # Edges sharper than this stay sharp in the shading normals; smoother ones are blended.

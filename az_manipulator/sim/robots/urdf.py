@@ -73,7 +73,7 @@ def robot_urdf(arms: str, visual: str = "full") -> Path:
     root = cache_dir() / "robots"
     text = rewrite_urdf(text, PANDA_DIR)
     if visual == "light":
-        text = lighten_visuals(text, root / "light_meshes")  # the mesh names carry their hashes
+        text = lighten_visuals(text, root / "light_meshes", LIGHT_FACES_PER_MESH)  # names carry hashes
     digest = hashlib.sha1((str(src) + text).encode()).hexdigest()[:10]
     out = root / f"{src.stem}.{visual}.{digest}.urdf"
     if not out.exists():
