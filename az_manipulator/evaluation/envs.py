@@ -9,6 +9,7 @@ import importlib
 import importlib.util
 
 SPLITS = ("train", "test")
+ROBOT_VISUALS = ("light", "full")  # the tasks' robot_visual kwarg (sim.robots.urdf), named without the simulator
 
 
 class EnvSpecError(ValueError):
@@ -69,7 +70,7 @@ def check_env_id(env_id: str) -> None:
 
 
 def make_env(env_id: str, split: str, obs_mode: str, camera_size: tuple[int, int] | None, render: bool,
-             objects: str | None = None, object_scale: float | None = None):
+             objects: str | None = None, object_scale: float | None = None, robot_visual: str | None = None):
     """The env of one task; ``objects`` other than procedural replace the split (real models)."""
     import gymnasium as gym
 
@@ -86,4 +87,6 @@ def make_env(env_id: str, split: str, obs_mode: str, camera_size: tuple[int, int
         kwargs["camera_size"] = tuple(camera_size)
     if render and obs_mode == "agent":  # point-cloud envs render anyway
         kwargs["render"] = True
+    if robot_visual is not None:  # else the task's default (light); fakes in tests take no such kwarg
+        kwargs["robot_visual"] = robot_visual
     return gym.make(short_name(env_id), **kwargs)
