@@ -20,6 +20,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
 from az_manipulator.obs_format import ARM_JOINTS, joint_names
+from ..cache import cache_root
 
 URDF_NAMES = {"single": "mobile_panda_single_arm.urdf", "dual": "mobile_panda_dual_arm.urdf"}
 ROOT_LINK = "root"
@@ -42,8 +43,7 @@ def panda_dir() -> Path:
 
 
 def cache_dir() -> Path:
-    root = os.environ.get("AZ_MANIPULATOR_CACHE") or os.path.expanduser("~/.cache/az_manipulator")
-    return Path(root) / "drake"
+    return cache_root() / "drake"
 
 
 def strip_urdf(text: str) -> str:

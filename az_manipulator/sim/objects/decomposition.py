@@ -22,7 +22,8 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-CACHE_ENV = "AZ_MANIPULATOR_CACHE"  # overrides the cache root (default ~/.cache/az-manipulator)
+from ...cache import cache_root
+
 CACHE_VERSION = 2  # bump when the stored format changes
 
 
@@ -57,10 +58,6 @@ PART_TIMEOUT_S = 300.0  # one part; past it the part keeps its single hull, with
 
 class DecompositionWarning(UserWarning):
     pass
-
-
-def cache_root() -> Path:
-    return Path(os.environ.get(CACHE_ENV) or Path.home() / ".cache" / "az-manipulator")
 
 
 def cache_path(mesh_file: str | os.PathLike, scale: float, params: CoacdParams = DEFAULT_PARAMS) -> Path:

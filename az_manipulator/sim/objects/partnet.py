@@ -20,7 +20,8 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-from .decomposition import cache_root, decompose_all
+from ...cache import cache_root
+from .decomposition import decompose_all
 
 URDF_NAMES = ("mobility_cvx.urdf", "mobility.urdf")  # preference order
 HANDLE_WORD = "handle"  # PartNet's semantic name of a handle visual ("handle-27")

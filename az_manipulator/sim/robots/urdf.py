@@ -14,6 +14,7 @@ from pathlib import Path
 
 from mani_skill import PACKAGE_ASSET_DIR
 
+from ...cache import cache_root
 from .light_meshes import LIGHT_FACES_PER_MESH, light_mesh
 
 PANDA_DIR = Path(PACKAGE_ASSET_DIR) / "robots" / "panda"
@@ -22,9 +23,7 @@ ROBOT_VISUALS = ("light", "full")  # decimated visual meshes, or the shipped one
 
 
 def cache_dir() -> Path:
-    root = os.environ.get("AZ_MANIPULATOR_CACHE") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME", os.path.expanduser("~/.cache")), "az_manipulator")
-    return Path(root)
+    return cache_root()
 
 
 def rewrite_urdf(text: str, asset_dir: Path) -> str:
