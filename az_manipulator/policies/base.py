@@ -90,7 +90,7 @@ class Policy:
         return self.runner.active_path() if self.runner is not None else ""
 
     def act(self, obs: dict) -> np.ndarray:
-        with_cloud = self.obs_mode == "pointcloud"  # privileged oracles run on state only
+        with_cloud = self.obs_mode == "pointcloud"  # a state-only subclass sees no cloud
         (check_observation if with_cloud else check_agent_observation)(obs, self.task)
         agent = agent_values(obs)
         problem = self.agent_check.problem(agent)
