@@ -482,7 +482,7 @@ def record_real(task: str, objects: str, object_scale: float | None, opts: Recor
 
 # ------------------------------------------------------------------------------ command line
 def build_parser() -> argparse.ArgumentParser:
-    from .evaluation.cli import _camera_size, _positive_scale
+    from .evaluation.cli import camera_size_arg, positive_scale_arg
 
     p = argparse.ArgumentParser(prog="az-manipulator record", description=__doc__.split("\n\n")[0])
     p.add_argument("--tasks", nargs="+", default=None, choices=list(TASK_ENV_IDS),
@@ -496,13 +496,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="procedural (default), maniskill (the original challenge's training objects from "
                         "ManiSkill3's download) or a folder DIR of PartNet-Mobility model folders: one episode "
                         "per model, level = the model's index, the model id in the file name")
-    p.add_argument("--object-scale", type=_positive_scale, default=None, metavar="S",
+    p.add_argument("--object-scale", type=positive_scale_arg, default=None, metavar="S",
                    help="scale of real models (default: the original challenge's mean scale of the task)")
     p.add_argument("--out", type=Path, default=None,
                    help="output folder (default tests/data; required with real objects, whose "
                         "fixtures must not land in the repository)")
     p.add_argument("--points", type=int, default=RecordOptions.n_points, help="points kept per frame")
-    p.add_argument("--camera-size", type=_camera_size, default=None, metavar="WxH",
+    p.add_argument("--camera-size", type=camera_size_arg, default=None, metavar="WxH",
                    help="camera resolution, for tests (default: the challenge's 400x160)")
     p.add_argument("--seed", type=int, default=0)
     return p

@@ -44,7 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="procedural (default: our generated objects), maniskill (the original challenge's "
                         "training objects from ManiSkill3's download in $MS_ASSET_DIR), or a folder DIR of "
                         "PartNet-Mobility model folders: then every level runs on every model")
-    p.add_argument("--object-scale", type=_positive_scale, default=None, metavar="S",
+    p.add_argument("--object-scale", type=positive_scale_arg, default=None, metavar="S",
                    help="scale of real models (default: the original challenge's mean scale of the task, "
                         "or each maniskill model's own)")
     lv = p.add_mutually_exclusive_group()
@@ -62,7 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--record-video", action="store_true", help="write DIR/videos/<env>_<split>_<level>.mp4")
     p.add_argument("--episode-timeout", type=_positive_float, default=1800.0, metavar="SECONDS",
                    help="wall-clock limit per episode; its worker is killed past it (default %(default)g)")
-    p.add_argument("--camera-size", type=_camera_size, default=None, metavar="WxH",
+    p.add_argument("--camera-size", type=camera_size_arg, default=None, metavar="WxH",
                    help="camera resolution, for tests (default: the challenge's 400x160)")
     p.add_argument("--robot-visual", choices=ROBOT_VISUALS, default=None,
                    help="robot visual meshes: light (decimated, the tasks' default) or full (as shipped)")
@@ -86,7 +86,7 @@ def _positive_float(text: str) -> float:
     return value
 
 
-def _positive_scale(text: str) -> float:
+def positive_scale_arg(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
@@ -96,7 +96,7 @@ def _positive_scale(text: str) -> float:
     return value
 
 
-def _camera_size(text: str) -> tuple[int, int]:
+def camera_size_arg(text: str) -> tuple[int, int]:
     m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
     if not m or min(int(m.group(1)), int(m.group(2))) < 1:
         raise argparse.ArgumentTypeError(f"expected WxH such as 400x160, got {text!r}")

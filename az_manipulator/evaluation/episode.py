@@ -84,7 +84,8 @@ def describe_error(where: str, err: BaseException) -> dict:
 
 def base_record(task: dict, policy_spec: str, config: str | None) -> dict:
     return {"env": task["env"], "split": task["split"], "level": task["level"], "policy": policy_spec,
-            "config": config, **{k: task[k] for k in TASK_OBJECT_KEYS if k in task}, "placeholder": False, "model_id": None, "target_index": None, "success": False,
+            "config": config, **{k: task[k] for k in TASK_OBJECT_KEYS if k in task},
+            "placeholder": False, "model_id": None, "target_index": None, "success": False,
             "flags": {}, "steps": 0, "terminated": False, "truncated": False, "wall_time_s": None,
             "started_at": None, "finished_at": None,
             "act_latency": None, "behavior_state": None, "failure_reason": None, "error": None, "video": None}

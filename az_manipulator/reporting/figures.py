@@ -28,7 +28,7 @@ from ..perception.cloud import split_observation  # noqa: E402
 from ..perception.fixtures import fixture_paths, load_fixture  # noqa: E402
 from ..perception.grasps import sample_antipodal_grasps  # noqa: E402
 from ..perception.handle import HandleAccumulator  # noqa: E402
-from ..evaluation.cli import _camera_size, _positive_scale  # noqa: E402
+from ..evaluation.cli import camera_size_arg, positive_scale_arg  # noqa: E402
 from ..sim.objects.partnet import ModelError  # noqa: E402
 from ..sim.objects.sources import ObjectSourceError, check_object_source  # noqa: E402
 
@@ -251,11 +251,11 @@ def main(argv=None) -> int:
     p.add_argument("--objects", default="procedural", metavar="SOURCE",
                    help="keyframes: procedural (default, the test split), maniskill or a folder DIR of "
                         "PartNet-Mobility model folders, as for eval")
-    p.add_argument("--object-scale", type=_positive_scale, default=None, metavar="S",
+    p.add_argument("--object-scale", type=positive_scale_arg, default=None, metavar="S",
                    help="keyframes: scale of real models (default: the original challenge's mean of the task)")
     p.add_argument("--model", default=None, metavar="ID",
                    help="keyframes: the model to run (default: a folder's first model; otherwise the level's)")
-    p.add_argument("--camera-size", type=_camera_size, default=None, metavar="WxH",
+    p.add_argument("--camera-size", type=camera_size_arg, default=None, metavar="WxH",
                    help="keyframes: camera resolution, for tests (default: the challenge's 400x160)")
     p.add_argument("--out", type=Path, required=True, help="PNG path (a folder for 'all' and 'trees')")
     args = p.parse_args(argv)

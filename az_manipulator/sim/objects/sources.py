@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
+from .chair import CHAIR_SCALE  # the chair metadata has no scale; the original used 0.8 for all
 from .partnet import find_urdf, is_model_folder
 
 PROCEDURAL, MANISKILL = "procedural", "maniskill"
@@ -25,7 +26,6 @@ TASK_CATEGORY = {"OpenCabinetDrawer": "cabinet_drawer", "OpenCabinetDoor": "cabi
                  "PushChair": "chair", "MoveBucket": "bucket"}
 DOWNLOAD_GROUP = {"cabinet_drawer": "partnet_mobility_cabinet", "cabinet_door": "partnet_mobility_cabinet",
                   "chair": "partnet_mobility_chair", "bucket": "partnet_mobility_bucket"}
-CHAIR_SCALE = 0.8  # ms1-tasks.md: the chair metadata has no scale; the original used 0.8 for all
 
 
 class ObjectSourceError(ValueError):
