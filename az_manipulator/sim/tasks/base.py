@@ -120,12 +120,12 @@ class ChallengeEnv(BaseEnv):
             model_id = path.name
         elif self.objects == PROCEDURAL:
             models = models_of(split) if split in SPLITS else []
-            check_model_args(split, model_id, None, models, what)
+            check_model_args(split, model_id, models, what)
         else:
             models = real_models(self.objects, self.TASK, scale)
-            check_model_args("train", model_id, None, models, what, source=describe_objects(self.objects))
+            check_model_args("train", model_id, models, what, source=describe_objects(self.objects))
         self.split, self.models = split, models
-        self.fixed_model_id, self.model_path = model_id, model_path
+        self.fixed_model_id = model_id
 
     @property
     def object_label(self) -> str:
@@ -135,18 +135,14 @@ class ChallengeEnv(BaseEnv):
     # ------------------------------------------------------------------ levels
     def _plan_level(self, level: int, model_id: str | None = None) -> dict:
         """Everything the level decides (on ``model_id`` if given, else on the env's fixed model or
-        the level's draw). Must call ``self._task_plan(rng, level)`` and be pure in its arguments."""
-        rng = np.random.default_rng(level)
-        fixed = self.fixed_model_id
+        the level's draw). Pure in its arguments and the env's fixed model."""
         if model_id is not None:
             valid = [m.model_id for m in self.models]
             if model_id not in valid:
                 raise ValueError(f"unknown model_id {model_id!r} in reset options; valid: {valid}")
-            self.fixed_model_id = model_id
-        try:
-            return self._task_plan(rng, level)
-        finally:
-            self.fixed_model_id = fixed
+        else:
+            model_id = self.fixed_model_id
+        return self._task_plan(np.random.default_rng(level), level, model_id)
 
     def reset(self, seed=None, options=None):
         """``reset(seed=level)`` plays that level and seeds ``np_random`` with it (gymnasium's
@@ -396,7 +392,8 @@ class ChallengeEnv(BaseEnv):
         return art.get_qpos()[[names.index(n) for n in self.agent.joint_names]].astype(np.float64)
 
     # ------------------------------------------------------------------ task hooks
-    def _task_plan(self, rng: np.random.Generator, level: int) -> dict:
+    def _task_plan(self, rng: np.random.Generator, level: int, model_id: str | None) -> dict:
+        """The level's plan on model ``model_id`` (``None``: the level draws it, see :func:`plan_model`)."""
         raise NotImplementedError
 
     def _task_load(self, plan: dict) -> None:
@@ -456,23 +453,21 @@ def link_pose(link) -> sapien.Pose:
     return link._objs[0].entity_pose
 
 
-def check_model_args(split, model_id, model_path, models, what: str, source: str | None = None) -> None:
+def check_model_args(split, model_id, models, what: str, source: str | None = None) -> None:
     """Shared kwarg validation of the tasks' model selection."""
     if split not in SPLITS:
         raise ValueError(f"split must be one of {SPLITS}, got {split!r}")
-    if model_id is not None and model_path is not None:
-        raise ValueError("give model_id or model_path, not both")
     valid = [m.model_id for m in models]
     if model_id is not None and model_id not in valid:
         where = f"objects {source!r}" if source else f"split {split!r}"
         raise ValueError(f"unknown {what} model_id {model_id!r} for {where}; valid: {valid}")
 
 
-def plan_model(rng, models, fixed_model_id):
+def plan_model(rng, models, model_id):
     """(model entry, load key) of a level: the level picks the model unless one is fixed.
     A real model's load key is its URDF and scale; a procedural one's its id."""
-    if fixed_model_id is not None:
-        entry = next(m for m in models if m.model_id == fixed_model_id)
+    if model_id is not None:
+        entry = next(m for m in models if m.model_id == model_id)
     else:
         entry = models[int(rng.integers(len(models)))]
     if isinstance(entry, RealModel):

@@ -75,8 +75,8 @@ class MoveBucketEnv(ChallengeEnv):
         super().__init__(*args, **kwargs)
 
     # ------------------------------------------------------------------ levels
-    def _task_plan(self, rng, level):
-        entry, load_key = plan_model(rng, self.models, self.fixed_model_id)
+    def _task_plan(self, rng, level, model_id):
+        entry, load_key = plan_model(rng, self.models, model_id)
         d = rng.uniform(*BUCKET_TARGET_DIST)
         theta = rng.uniform(-np.pi, np.pi)  # direction target -> bucket
         bucket_xy = d * np.array([np.cos(theta), np.sin(theta)])

@@ -46,8 +46,8 @@ class OpenCabinetEnv(ChallengeEnv):
         super().__init__(*args, **kwargs)
 
     # ------------------------------------------------------------------ levels
-    def _task_plan(self, rng, level):
-        entry, load_key = plan_model(rng, self.models, self.fixed_model_id)
+    def _task_plan(self, rng, level, model_id):
+        entry, load_key = plan_model(rng, self.models, model_id)
         # A real model without a target fails here, before the scene is touched.
         real_targets = self._real_targets(entry) if isinstance(entry, RealModel) else None
         target_u = float(rng.random())  # resolved into a link index once the model's targets are known

@@ -85,8 +85,8 @@ class PushChairEnv(ChallengeEnv):
         super().__init__(*args, **kwargs)
 
     # ------------------------------------------------------------------ levels
-    def _task_plan(self, rng, level):
-        entry, load_key = plan_model(rng, self.models, self.fixed_model_id)
+    def _task_plan(self, rng, level, model_id):
+        entry, load_key = plan_model(rng, self.models, model_id)
         d = rng.uniform(*CHAIR_TARGET_DIST)
         theta = rng.uniform(-np.pi, np.pi)  # direction target -> chair
         chair_xy = d * np.array([np.cos(theta), np.sin(theta)])
