@@ -451,10 +451,9 @@ def record_real(task: str, objects: str, object_scale: float | None, opts: Recor
     import gymnasium as gym
 
     from .sim.objects.partnet import ModelError
-    from .sim.objects.sources import describe_objects
+    from .sim.objects.sources import describe_objects, object_env_kwargs
 
-    kwargs = {"objects": objects, **({"object_scale": object_scale} if object_scale is not None else {})}
-    env = gym.make(TASK_ENV_IDS[task], **kwargs, **_camera_kwargs(opts))
+    env = gym.make(TASK_ENV_IDS[task], **object_env_kwargs(objects, "train", object_scale), **_camera_kwargs(opts))
     label, file_label = describe_objects(objects), real_file_label(objects)
     paths = []
     try:

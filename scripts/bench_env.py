@@ -32,19 +32,13 @@ import az_manipulator  # noqa: E402
 from az_manipulator.evaluation.envs import ROBOT_VISUALS  # noqa: E402
 from az_manipulator.sim.objects.partnet import ModelError  # noqa: E402
 from az_manipulator.sim.objects.sources import (PROCEDURAL, ObjectSourceError, check_object_source,  # noqa: E402
-                                                 describe_objects)
-
-
-def _object_kwargs(objects: str, object_scale: float | None) -> dict:
-    if objects == PROCEDURAL:
-        return {"split": "test"}
-    return {"objects": objects, **({"object_scale": object_scale} if object_scale is not None else {})}
+                                                 describe_objects, object_env_kwargs)
 
 
 def bench(env_id: str, steps: int, levels: int | None, objects: str = PROCEDURAL,
           object_scale: float | None = None) -> dict:
     out = {}
-    kwargs = _object_kwargs(objects, object_scale)
+    kwargs = object_env_kwargs(objects, "test", object_scale)
     env = gym.make(env_id, **kwargs)
     n = env.action_space.shape[0]
     models = [m.model_id for m in env.unwrapped.models] if objects != PROCEDURAL else []

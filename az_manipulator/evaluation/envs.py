@@ -76,13 +76,9 @@ def make_env(env_id: str, split: str, obs_mode: str, camera_size: tuple[int, int
 
     if ":" in env_id:
         importlib.import_module(env_id.split(":", 1)[0])
-    kwargs = dict(obs_mode=obs_mode)
-    if objects in (None, "procedural"):
-        kwargs["split"] = split
-    else:
-        kwargs["objects"] = objects
-        if object_scale is not None:
-            kwargs["object_scale"] = object_scale
+    from ..sim.objects.sources import object_env_kwargs
+
+    kwargs = dict(obs_mode=obs_mode, **object_env_kwargs(objects, split, object_scale))
     if camera_size is not None:
         kwargs["camera_size"] = tuple(camera_size)
     if render and obs_mode == "agent":  # point-cloud envs render anyway

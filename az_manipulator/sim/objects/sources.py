@@ -62,6 +62,14 @@ def check_objects(value) -> str:
     return str(folder.resolve())
 
 
+def object_env_kwargs(objects: str | None, split: str, object_scale: float | None = None) -> dict:
+    """The env kwargs that select a source: the split for procedural objects, else the source
+    (and the scale when one is given; the split does not apply)."""
+    if objects in (None, PROCEDURAL):
+        return {"split": split}
+    return {"objects": objects, **({"object_scale": object_scale} if object_scale is not None else {})}
+
+
 def check_scale(scale) -> float | None:
     if scale is None:
         return None
