@@ -267,16 +267,23 @@ def test_maniskill2_policy_is_accepted(tmp_path, capsys):
     assert recs[0]["success"] and recs[1]["steps"] == FAKE_MAX_STEPS and recs[1]["error"] is None
 
 
-def test_config_variant_is_checked_and_passed(tmp_path, capsys, monkeypatch):
-    (tmp_path / "configs").mkdir()
-    (tmp_path / "configs" / "FakeTask_fast.yaml").write_text("gain: 2\n")
-    monkeypatch.chdir(tmp_path)
-    rc, _, _ = run_cli(capsys, tmp_path / "out", "--levels", "0", "--config", "fast")
+def test_config_variant_is_checked_and_passed(tmp_path, capsys):
+    variant = tmp_path / "fast.yaml"  # a user's own variant: a YAML file's path
+    variant.write_text("gain: 2\n")
+    rc, _, _ = run_cli(capsys, tmp_path / "out", "--levels", "0", "--config", str(variant))
     assert rc == 0
     (r,) = records(tmp_path / "out")
-    assert r["config"] == "fast" and r["behavior_state"] == "config=fast"
+    assert r["config"] == str(variant) and r["behavior_state"] == f"config={variant}"
     rc, _, err = run_cli(capsys, tmp_path / "out", "--levels", "0", "--config", "slow")
-    assert rc == 2 and "'slow'" in err and "FakeTask_slow.yaml" in err
+    assert rc == 2 and "'slow'" in err and "YAML file" in err
+
+
+def test_packaged_variants_are_known_to_the_evaluator():
+    from az_manipulator.evaluation.variants import VariantError, find_variant
+
+    assert find_variant("paper", "OpenCabinetDoor-v0").name == "paper.yaml"
+    with pytest.raises(VariantError, match="choose from default, paper"):
+        find_variant("fast", "PushChair-v0")
 
 
 def test_video_per_episode(tmp_path, capsys):

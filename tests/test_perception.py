@@ -152,7 +152,7 @@ def test_config_loads_every_section_and_refuses_typos(tmp_path):
     assert cfg.handle.ready_min_points == 50 and cfg.handle.ready_min_steps == 10
     assert cfg.grasp.max_width_m < cfg.grasp.gripper_max_opening_m == 0.08
     bad = tmp_path / "p.yaml"
-    bad.write_text((Path(__file__).resolve().parents[1] / "configs" / "perception.yaml").read_text()
+    bad.write_text((Path(__file__).resolve().parents[1] / "az_manipulator" / "configs" / "perception.yaml").read_text()
                    .replace("ground_z_m", "groundz_m"))
     with pytest.raises(ValueError, match="unknown keys"):
         PerceptionConfig.load(str(bad))

@@ -32,14 +32,16 @@ class FeatureBoard:
         self._client.set(key, value, overwrite=True)
 
     def get(self, key: str, default: Any = _MISSING) -> Any:
-        if key in self._keys and self._client.exists(key):
+        self._register(key)  # a key a behaviour wrote is readable here too
+        if self._client.exists(key):
             return self._client.get(key)
         if default is _MISSING:
             raise KeyError(f"{key!r} not on the blackboard {self.namespace} (has {sorted(self.keys())})")
         return default
 
     def has(self, key: str) -> bool:
-        return key in self._keys and self._client.exists(key)
+        self._register(key)
+        return self._client.exists(key)
 
     def update(self, **values: Any) -> None:
         for k, v in values.items():

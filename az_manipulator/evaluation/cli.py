@@ -52,7 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
     lv.add_argument("--level-list", metavar="FILE", help="file of levels/ranges, one or more a line")
     p.add_argument("--policy", default="user_solution:UserPolicy", help="module:Class (default %(default)s)")
     p.add_argument("--config", default=None, metavar="NAME",
-                   help="policy variant configs/<task>_<NAME>.yaml or configs/<NAME>.yaml, passed as config=NAME")
+                   help="policy variant: default, paper, or a YAML file (base: default plus what differs); passed to the policy as config=NAME")
     p.add_argument("--workers", type=_positive_int, default=1, help="parallel workers (default 1)")
     p.add_argument("--backend", choices=("process", "ray"), default="process")
     p.add_argument("--ray-address", default=None, metavar="ADDR",

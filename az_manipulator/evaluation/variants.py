@@ -1,4 +1,5 @@
-"""Policy variants: ``--config NAME`` names ``configs/<task>_<NAME>.yaml`` or ``configs/<NAME>.yaml``.
+"""Policy variants: ``--config NAME`` names a packaged variant ``az_manipulator/configs/<Task>/<NAME>.yaml``
+(``default``, ``paper``) or the path of a YAML file of the user's (``base: default`` and what differs).
 
 The evaluator only checks that the variant exists; the policy reads it (it gets ``config=NAME``).
 """
@@ -7,6 +8,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from ..config import policy_variants, variant_path
 from .envs import short_name
 
 
@@ -14,30 +16,20 @@ class VariantError(ValueError):
     pass
 
 
-def config_dirs() -> list[Path]:
-    """The working directory's ``configs/`` first, then the repository's."""
-    repo = Path(__file__).resolve().parents[2] / "configs"
-    cwd = Path.cwd() / "configs"
-    return [cwd] if cwd.resolve() == repo else [cwd, repo]
+def task_of_env(env_id: str) -> str:
+    """``OpenCabinetDrawer-v0`` -> ``OpenCabinetDrawer``."""
+    return re.sub(r"-v\d+$", "", short_name(env_id))
 
 
-def task_stems(env_id: str) -> list[str]:
-    """``OpenCabinetDrawer-v0`` -> ``OpenCabinetDrawer``, ``open_cabinet_drawer``."""
-    task = re.sub(r"-v\d+$", "", short_name(env_id))
-    snake = re.sub(r"(?<!^)(?=[A-Z])", "_", task).lower()
-    return [task, snake]
-
-
-def find_variant(name: str, env_id: str) -> Path:
-    if not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
-        raise VariantError(f"--config {name!r} is not a variant name (letters, digits, _ . - only)")
-    tried = []
-    for folder in config_dirs():
-        for stem in task_stems(env_id):
-            tried.append(folder / f"{stem}_{name}.yaml")
-        tried.append(folder / f"{name}.yaml")
-    for path in tried:
-        if path.is_file():
-            return path
-    shown = ", ".join(str(p) for p in tried[: len(task_stems(env_id)) + 1])
-    raise VariantError(f"unknown --config {name!r} for {short_name(env_id)}: none of {shown} exists")
+def find_variant(name: str, env_id: str):
+    """The file of variant ``name`` for ``env_id``; :class:`VariantError` naming those there are."""
+    task = task_of_env(env_id)
+    if not Path(name).is_file() and not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
+        raise VariantError(f"--config {name!r} is neither a variant name (letters, digits, _ . - only) "
+                           f"nor a YAML file")
+    try:
+        return variant_path(task, name)
+    except ValueError:
+        known = policy_variants(task)
+        choices = f"choose from {', '.join(known)}" if known else f"{task} has no packaged variants"
+        raise VariantError(f"unknown --config {name!r} for {task}: {choices}, or give a YAML file's path") from None

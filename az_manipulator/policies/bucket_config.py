@@ -134,4 +134,4 @@ class MoveBucketConfig:
 
     @classmethod
     def load(cls, variant: str = "default") -> "MoveBucketConfig":
-        return load_policy_variant(cls, "MoveBucket", variant, "MoveBucket")
+        return load_policy_variant(cls, "MoveBucket", variant)

@@ -122,7 +122,7 @@ class CabinetPolicyConfig:
 
     @classmethod
     def load(cls, task: str, variant: str = "default") -> "CabinetPolicyConfig":
-        cfg = load_policy_variant(cls, task, variant, "cabinet")
+        cfg = load_policy_variant(cls, task, variant)
         need = "drawer" if task == "OpenCabinetDrawer" else "door"
         if getattr(cfg, need) is None:
             raise ValueError(f"configs/{task}_{variant}.yaml lacks the {need!r} section")

@@ -132,4 +132,4 @@ class PushChairConfig:
 
     @classmethod
     def load(cls, variant: str = "default") -> "PushChairConfig":
-        return load_policy_variant(cls, "PushChair", variant, "PushChair")
+        return load_policy_variant(cls, "PushChair", variant)

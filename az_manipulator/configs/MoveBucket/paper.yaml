@@ -1,0 +1,13 @@
+# MoveBucket as the seed paper describes it: test the rim's thickness; thin -> base in front, both
+# grippers on the rim (opposite sides), lift by raising the body, drive to the platform, release;
+# thick -> hug. The paper's PID gains, no re-grasp. Phases end on observed conditions (the 2021
+# code ran them on step counters). Everything not below is as in default.yaml.
+base: default
+variant: paper
+decision:
+  grasp_thin_rims: true       # thin rim -> grasp with both grippers, thick -> hug
+done:
+  max_attempts: 1             # the paper has no re-grasp branch
+control:
+  yaw_kp: null                # the paper's gains (configs/control_default.yaml)
+  yaw_ki: null

@@ -1,0 +1,17 @@
+# OpenCabinetDoor, the seed paper's tree: pre-grasp -> grasp -> close -> drive the base diagonally
+# back and away from the hinge side while checking "open" -> once ajar, let go, go round the free
+# edge and pry the door with the base. Everything not below is as in default.yaml.
+base: default
+variant: paper
+grasp:
+  style: pinch                # the seed: an antipodal grasp, pads on the handle's middle
+  knob_closing: vertical      # the seed had no preference: the start wrist roll
+motion:
+  grasp_arm_only: false       # the seed: whole-body IK throughout
+  yaw_free: true              # ... yaw included
+tree:
+  release_at_end: false       # keep holding once open
+door:
+  mode: base                  # the seed: the base drives diagonally, the arm is frozen
+  max_pull_steps: 80
+  push_with_base: true        # the seed: pry with the base, arm frozen

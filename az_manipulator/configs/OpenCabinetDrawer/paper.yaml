@@ -1,0 +1,15 @@
+# OpenCabinetDrawer, the seed paper's tree: pre-grasp -> grasp -> close -> pull by driving the
+# base backwards while checking "open". Grasps ranked by distance to the handle centroid; a
+# failed attempt takes the next one. Everything not below is as in default.yaml.
+base: default
+variant: paper
+grasp:
+  style: pinch                # the seed: an antipodal grasp, pads on the handle's middle
+motion:
+  grasp_arm_only: false       # the seed: whole-body IK throughout
+  yaw_free: true              # ... yaw included
+tree:
+  release_at_end: false       # keep holding once open
+drawer:
+  mode: base                  # the seed: drive the base back, arm frozen
+  slip_check: false           # the seed pulled on without checking the grasp
