@@ -12,8 +12,8 @@ import numpy as np
 PLACEHOLDER = "az_manipulator.policies.baselines:PlaceholderZeroPolicy"
 # The project's policy for each task (``--config paper|default`` picks the variant).
 TASK_POLICIES = {
-    "OpenCabinetDrawer-v0": "az_manipulator.policies.open_cabinet:OpenCabinetDrawerPolicy",
-    "OpenCabinetDoor-v0": "az_manipulator.policies.open_cabinet:OpenCabinetDoorPolicy",
+    "OpenCabinetDrawer-v0": "az_manipulator.policies.cabinet:OpenCabinetDrawerPolicy",
+    "OpenCabinetDoor-v0": "az_manipulator.policies.cabinet:OpenCabinetDoorPolicy",
     "PushChair-v0": "az_manipulator.policies.push_chair:PushChairPolicy",
     "MoveBucket-v0": "az_manipulator.policies.move_bucket:MoveBucketPolicy",
 }

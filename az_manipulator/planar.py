@@ -18,6 +18,14 @@ def wrap_angle(a):
     return (np.asarray(a, float) + math.pi) % (2.0 * math.pi) - math.pi
 
 
+def turn_between(from_rad: float, to_rad: float) -> float:
+    """The signed turn (rad, in (-pi, pi]) from bearing ``from_rad`` to bearing ``to_rad``: the
+    angle of the unit vector at their difference, so no rounding of a modulo by 2 pi creeps in
+    (the cabinet policies measure door angles with it; :func:`wrap_angle` may differ by an ulp)."""
+    d = to_rad - from_rad
+    return float(np.arctan2(np.sin(d), np.cos(d)))
+
+
 def yaw_of(v) -> float:
     """Bearing (rad) of a planar vector ``v`` (its x, y)."""
     return float(np.arctan2(v[1], v[0]))

@@ -25,8 +25,8 @@ import numpy as np
 import az_manipulator  # noqa: F401  (registers the tasks)
 from az_manipulator.evaluation.levels import parse_levels
 
-POLICIES = {"OpenCabinetDrawer-v0": "az_manipulator.policies.open_cabinet:OpenCabinetDrawerPolicy",
-            "OpenCabinetDoor-v0": "az_manipulator.policies.open_cabinet:OpenCabinetDoorPolicy",
+POLICIES = {"OpenCabinetDrawer-v0": "az_manipulator.policies.cabinet:OpenCabinetDrawerPolicy",
+            "OpenCabinetDoor-v0": "az_manipulator.policies.cabinet:OpenCabinetDoorPolicy",
             "PushChair-v0": "az_manipulator.policies.push_chair:PushChairPolicy",
             "MoveBucket-v0": "az_manipulator.policies.move_bucket:MoveBucketPolicy"}
 SCALAR_INFO = ("open_fraction", "target_qpos", "dist_to_target", "tilt")

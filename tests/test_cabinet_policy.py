@@ -5,9 +5,12 @@ import pytest
 from az_manipulator.behavior import render_tree
 import obs_builders
 from az_manipulator.obs_format import ObservationError
-from az_manipulator.policies import cabinet_features as F
-from az_manipulator.policies.cabinet_config import CabinetPolicyConfig
-from az_manipulator.policies.open_cabinet import OpenCabinetDoorPolicy, OpenCabinetDrawerPolicy
+from az_manipulator.config import load_yaml, variant_path
+from az_manipulator.policies.cabinet import opening as O
+from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
+from az_manipulator.policies.cabinet.opening_behaviours import (PullDrawerByBase, PullDrawerWholeBody, PushDoorArc,
+                                                                PushDoorByBase, SwingDoorArc, SwingDoorByBase)
+from az_manipulator.policies.cabinet.policy import OpenCabinetDoorPolicy, OpenCabinetDrawerPolicy
 
 DRAWER, DOOR = "OpenCabinetDrawer-v0", "OpenCabinetDoor-v0"
 START_Q = np.r_[1e-4, [0, 0, 0, -1.5, 0, 3, 0.78], 0.02, 0.02]  # height, arm, fingers
@@ -67,9 +70,35 @@ def test_tree_builds_and_renders(tmp_path, cls, env, variant):
 def test_config_accepts_a_loaded_dataclass():
     cfg = CabinetPolicyConfig.load("OpenCabinetDrawer", "paper")
     p = OpenCabinetDrawerPolicy(DRAWER, config=cfg)
-    assert p.cfg is cfg and p.cfg.drawer.mode == "base"
+    assert p.cfg is cfg and p.cfg.drawer.pull == "base"
     with pytest.raises(ValueError, match="variant"):
         OpenCabinetDrawerPolicy(DRAWER, config="fastest")
+
+
+@pytest.mark.parametrize("env,variant,classes", [
+    (DRAWER, "default", {PullDrawerWholeBody}), (DRAWER, "paper", {PullDrawerByBase}),
+    (DOOR, "default", {SwingDoorArc, PushDoorArc}), (DOOR, "paper", {SwingDoorByBase, PushDoorByBase})])
+def test_the_seed_motions_are_their_own_classes_chosen_by_the_config(env, variant, classes):
+    cls = OpenCabinetDrawerPolicy if env == DRAWER else OpenCabinetDoorPolicy
+    p = cls(env, config=variant)
+    kinds = {type(n) for n in p.runner.root.iterate()}
+    every = {PullDrawerByBase, PullDrawerWholeBody, SwingDoorArc, SwingDoorByBase, PushDoorArc, PushDoorByBase}
+    assert kinds & every == classes
+    if env == DOOR:  # the seed's door always pries after swinging: two pushes; ours one
+        names = sorted(n.name for n in p.runner.root.iterate() if n.name.startswith("PushDoor"))
+        assert names == (["PushDoor", "PushDoorPry"] if variant == "paper" else ["PushDoor"])
+
+
+@pytest.mark.parametrize("section,key,bad", [("drawer", "pull", "arm"), ("door", "swing", "diagonal"),
+                                             ("door", "push", True), ("grasp", "style", "claw")])
+def test_a_bad_variant_choice_names_the_value_and_the_allowed_ones(tmp_path, section, key, bad):
+    task = "OpenCabinetDrawer" if section == "drawer" else "OpenCabinetDoor"
+    data = load_yaml(variant_path(task, "default"))
+    data[section][key] = bad
+    path = tmp_path / "bad.yaml"
+    path.write_text(__import__("yaml").safe_dump(data))
+    with pytest.raises(ValueError, match=rf"{section}\.{key}: {bad!r} is not allowed; one of \["):
+        CabinetPolicyConfig.load(task, str(path))
 
 
 def test_empty_handle_mask_waits_without_exception(drawer_policy):
@@ -81,7 +110,7 @@ def test_empty_handle_mask_waits_without_exception(drawer_policy):
         assert a.shape == (13,) and np.all(np.isfinite(a))
         assert np.allclose(a[:11], 0.0, atol=1e-6)  # holds still
     assert p.behavior_state.endswith("FindHandle")
-    assert p.scene.handle is None
+    assert p.episode.handle is None
 
 
 def test_handle_seen_then_the_tree_moves_on(drawer_policy):
@@ -90,9 +119,9 @@ def test_handle_seen_then_the_tree_moves_on(drawer_policy):
     rng = np.random.default_rng(1)
     for _ in range(12):  # ready after 10 steps in view (or 50 merged points)
         p.act(cabinet_obs(rng))
-    assert p.scene.handle is not None and p.scene.handle.ready
+    assert p.episode.handle is not None and p.episode.handle.ready
     assert "PreGrasp" in p.behavior_state
-    g = p.scene.grasps[0]
+    g = p.episode.grasps[0]
     assert np.allclose(g.closing_axis, [0, 0, 1])  # a horizontal bar: fingers close vertically
     assert abs(g.position[2] - 0.45) < 0.01 and abs(g.position[1]) < 0.02
     assert -0.29 < g.position[0] < -0.25  # behind the bar's front, in front of the face
@@ -109,7 +138,7 @@ def test_nans_in_the_cloud_raise_nothing(drawer_policy):
         xyz[-3:] = np.inf
         a = p.act(obs)
         assert np.all(np.isfinite(a))
-    assert p.scene.handle is not None and np.all(np.isfinite(p.scene.handle.centroid))
+    assert p.episode.handle is not None and np.all(np.isfinite(p.episode.handle.centroid))
 
 
 def test_rgbd_observation_is_a_clear_error_at_the_first_call():
@@ -132,18 +161,18 @@ def test_hinge_is_on_the_edge_away_from_the_handle():
     rng = np.random.default_rng(4)
     panel = front_points(rng, y=(-0.2, 0.25))
     handle_near_high_y = np.array([-0.29, 0.2, 0.45])
-    h = F.estimate_hinge(panel, handle_near_high_y, -0.25, 0.02)
+    h = O.estimate_hinge(panel, handle_near_high_y, -0.25, 0.02)
     assert h.open_sign == 1.0 and h.y_m == pytest.approx(-0.2, abs=0.01)  # right hinge: about +z
-    h = F.estimate_hinge(panel, np.array([-0.29, -0.17, 0.45]), -0.25, 0.02)
+    h = O.estimate_hinge(panel, np.array([-0.29, -0.17, 0.45]), -0.25, 0.02)
     assert h.open_sign == -1.0 and h.y_m == pytest.approx(0.25, abs=0.01)
     # a panel turned by 0.5 rad about that hinge reads 0.5 rad open
-    closed = F.panel_direction(panel, h, 0.1)
+    closed = O.panel_direction(panel, h, 0.1)
     for angle in (0.5, 1.6, 2.0):
-        turned = F.rotate_about_hinge(panel, h, angle)
-        assert F.door_angle(turned, h, closed, 0.1) == pytest.approx(angle, abs=0.02)
+        turned = O.rotate_about_hinge(panel, h, angle)
+        assert O.door_angle(turned, h, closed, 0.1) == pytest.approx(angle, abs=0.02)
     # seen from its back when wide open (2 cm behind the front face): the same angle
-    back = F.rotate_about_hinge(panel + np.array([0.02, 0.0, 0.0]), h, 1.6)
-    assert F.door_angle(back, h, closed, 0.1) == pytest.approx(1.6, abs=0.02)
+    back = O.rotate_about_hinge(panel + np.array([0.02, 0.0, 0.0]), h, 1.6)
+    assert O.door_angle(back, h, closed, 0.1) == pytest.approx(1.6, abs=0.02)
 
 
 @pytest.mark.sim

@@ -1,4 +1,4 @@
-# OpenCabinetDoor, our best variant (az_manipulator/policies/open_cabinet.py).
+# OpenCabinetDoor, our best variant (az_manipulator/policies/cabinet/).
 # Hook the handle, then lead the hand round the estimated hinge a little ahead of the door each
 # step (the whole-body IK moves the base along); if the handle is lost with the door ajar, go
 # round its free edge and push its back face along the arc; retry with the next grasp; hold
@@ -51,7 +51,7 @@ tree:
   retry_whole_task: true
   release_at_end: true
 door:
-  mode: arc                   # the hand follows an arc about the hinge, whole-body IK
+  swing: arc                  # the hand follows an arc about the hinge, whole-body IK
   panel_thickness_m: 0.02     # hinge line this far behind the door's front face (panels: 15-25 mm)
   goal_rad: 1.95              # the widest doors open 2.1 rad; success needs 90 % of the range
   min_open_rad: 1.45          # a door that stops beyond this is at its limit (the narrowest: pi/2)
@@ -63,9 +63,9 @@ door:
   pinch_speed_rad_s: 0.4
   pinch_lead_rad: 0.04
   arc_yaw_free: true
-  base_speed_m_s: 0.25        # (base mode only)
-  diagonal_rad: 0.785         # (base mode only)
-  pull_until_rad: 0.6         # (base mode only)
+  base_speed_m_s: 0.25        # (swing or push: base only)
+  diagonal_rad: 0.785         # (swing: base only)
+  pull_until_rad: 0.6         # (swing: base only)
   max_pull_steps: 130
   push_min_rad: 0.45          # ~26 deg: the hand fits between the door and the cabinet front
   push_inset_m: 0.06
@@ -73,5 +73,5 @@ door:
   push_out_m: 0.10
   push_speed_rad_s: 0.8
   push_lead_rad: 0.10
-  push_with_base: false
+  push: arc                   # behind the free edge, the hand follows an arc (whole-body IK)
   max_push_steps: 120

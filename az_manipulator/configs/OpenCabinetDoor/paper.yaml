@@ -12,6 +12,6 @@ motion:
 tree:
   release_at_end: false       # keep holding once open
 door:
-  mode: base                  # the seed: the base drives diagonally, the arm is frozen
+  swing: base                 # the seed: the base drives diagonally, the arm is frozen, then pries
   max_pull_steps: 80
-  push_with_base: true        # the seed: pry with the base, arm frozen
+  push: base                  # the seed: pry with the base, arm frozen

@@ -1,4 +1,4 @@
-# OpenCabinetDrawer, our best variant (az_manipulator/policies/open_cabinet.py).
+# OpenCabinetDrawer, our best variant (az_manipulator/policies/cabinet/).
 # Pull along a line target with the whole body (IK moves base and arm), re-grasp with the next
 # candidate when the handle slips, retry the whole task when every attempt failed, let go and
 # hold still once the drawer has stopped at its limit.
@@ -50,7 +50,7 @@ tree:
   retry_whole_task: true
   release_at_end: true
 drawer:
-  mode: arm                   # TCP line target, whole-body IK
+  pull: whole_body            # TCP line target, whole-body IK
   pull_speed_m_s: 0.25
   lead_m: 0.03
   min_open_m: 0.08            # the shortest drawer travel of the task is ~0.11 m

@@ -11,5 +11,5 @@ motion:
 tree:
   release_at_end: false       # keep holding once open
 drawer:
-  mode: base                  # the seed: drive the base back, arm frozen
+  pull: base                  # the seed: drive the base back, arm frozen
   slip_check: false           # the seed pulled on without checking the grasp

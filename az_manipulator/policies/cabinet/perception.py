@@ -1,17 +1,11 @@
-"""STAND-IN for ``az_manipulator.perception``: the minimal cabinet features the cabinet
-policies need, from the challenge point cloud, cheap enough for every step.
+"""The cabinet handle from the challenge point cloud: the target's masked points, the handle
+merged over steps, its estimate and the grasp candidates on it. Cheap enough for every step
+(one pass over the cloud, then a few thousand points; the act() budget is p50 10 ms / p99 60 ms
+with IK included).
 
-The perception module has since landed (HandleAccumulator, sample_antipodal_grasps,
-OpeningTracker). Measured on recorded cabinet observations at full resolution (this shared
-2-core machine), one step of it costs split_observation ~32 ms, HandleAccumulator.add ~17 ms,
-door_opening ~24 ms (RANSAC every step) and sample_antipodal_grasps ~190 ms (p99 > 1 s),
-against an act() budget of p50 10 ms / p99 60 ms with IK included. So this module stays the
-runtime path until the perception module has a per-step fast path; the policies only use it
-through :class:`~az_manipulator.policies.cabinet_scene.CabinetScene`, which is the one place to
-switch.
-
-Pure numpy, world frame, metres and radians. The cabinet's front faces -x, so a closed
-door or drawer is approached along +x and its front lies in a y-z plane.
+Pure numpy, world frame (``p_W``), metres and radians. The cabinet's front faces -x, so a closed
+door or drawer is approached along +x and its front lies in a y-z plane. How far the front has
+opened: :mod:`.opening`.
 """
 from __future__ import annotations
 
@@ -19,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from az_manipulator.policies.cabinet_config import GraspParams, HandlePerception
+from az_manipulator.policies.cabinet.config import GraspParams, HandlePerception
 
 APPROACH_CLOSED = np.array([1.0, 0.0, 0.0])  # into a closed front
 MAX_LINK_POINTS = 4000  # link points kept a step (evenly strided): plenty for a front's geometry
@@ -97,6 +91,13 @@ class HandleEstimate:
         """A knob: in-plane extents within ``ratio`` of each other."""
         ey, ez = self.extent_y_m, self.extent_z_m
         return max(ey, ez) < ratio * max(min(ey, ez), 1e-3)
+
+    def shape(self, round_ratio: float) -> str:
+        """"knob", or the long axis of a bar in the front plane: "horizontal" (y) | "vertical" (z),
+        as :func:`grasp_candidates` reads it."""
+        if self.is_round(round_ratio):
+            return "knob"
+        return "horizontal" if self.extent_y_m >= self.extent_z_m else "vertical"
 
 
 @dataclass(frozen=True, eq=False)
@@ -184,78 +185,3 @@ def grasp_rotation(approach: np.ndarray, closing: np.ndarray, current: np.ndarra
         if np.trace(current.T @ flipped) > np.trace(current.T @ R):
             R = flipped
     return R
-
-
-# ------------------------------------------------------------------ door / drawer state
-def front_x(link_pts: np.ndarray) -> float | None:
-    """x of the target link's front (its most robot-facing points: the front face, not the
-    drawer's sides that an opened drawer shows)."""
-    return float(np.percentile(link_pts[:, 0], 5)) if len(link_pts) >= 5 else None
-
-
-@dataclass(frozen=True)
-class Hinge:
-    """A door's vertical hinge line, as seen on the closed door."""
-    x_m: float
-    y_m: float
-    open_sign: float  # the door turns about world +z by open_sign * angle (left hinge, +y: -1)
-    width_m: float  # hinge to free edge
-
-
-def estimate_hinge(link_pts: np.ndarray, handle_centroid: np.ndarray, face_x_m: float,
-                   panel_thickness_m: float) -> Hinge | None:
-    """The hinge is on the door's outer edge farther from the handle (handles sit near the free edge)."""
-    if len(link_pts) < 10:
-        return None
-    y_lo, y_hi = np.percentile(link_pts[:, 1], [0.5, 99.5])
-    left = abs(handle_centroid[1] - y_lo) < abs(handle_centroid[1] - y_hi)  # handle low-y: hinge high-y (left)
-    y_hinge = float(y_hi if left else y_lo)
-    return Hinge(face_x_m + panel_thickness_m, y_hinge, -1.0 if left else 1.0, float(y_hi - y_lo))
-
-
-def rotate_about_hinge(p: np.ndarray, hinge: Hinge, angle: float) -> np.ndarray:
-    """Point(s) ``p`` ((3,) or (N, 3), world) carried by the door from closed to ``angle`` (rad)."""
-    a = hinge.open_sign * angle
-    c, s = np.cos(a), np.sin(a)
-    out = np.array(p, dtype=float)
-    dx, dy = out[..., 0] - hinge.x_m, out[..., 1] - hinge.y_m
-    out[..., 0] = hinge.x_m + c * dx - s * dy
-    out[..., 1] = hinge.y_m + s * dx + c * dy
-    return out
-
-
-def rot_z(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def panel_direction(link_pts: np.ndarray, hinge: Hinge, min_radius_m: float) -> float | None:
-    """Bearing (rad, world) of the door panel's width direction, pointing from the hinge out.
-
-    The panel's principal axis in the ground plane, not the bearing of its points: a 2 cm thick
-    panel seen from its front when closed and from its back when wide open would shift a
-    bearing by twice its thickness's angle (~10 deg at 0.25 m); its axis does not move.
-    Points near the hinge are left out (the hinge edge is seen from odd angles).
-    """
-    if len(link_pts) < 5:
-        return None
-    d = link_pts[:, :2] - np.array([hinge.x_m, hinge.y_m])
-    r = np.hypot(d[:, 0], d[:, 1])
-    far = r > max(min_radius_m, 0.3 * float(np.percentile(r, 95)))
-    if far.sum() < 5:
-        return None
-    pts = d[far]
-    centred = pts - pts.mean(0)
-    _, _, vt = np.linalg.svd(centred, full_matrices=False)
-    axis = vt[0]
-    if np.dot(axis, pts.mean(0)) < 0:  # out from the hinge
-        axis = -axis
-    return float(np.arctan2(axis[1], axis[0]))
-
-
-def door_angle(link_pts: np.ndarray, hinge: Hinge, closed_direction: float, min_radius_m: float) -> float | None:
-    """Opening angle (rad): how far the panel's direction has turned from ``closed_direction``."""
-    now = panel_direction(link_pts, hinge, min_radius_m)
-    if now is None:
-        return None
-    return float(hinge.open_sign * np.angle(np.exp(1j * (now - closed_direction))))

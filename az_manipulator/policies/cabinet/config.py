@@ -1,8 +1,11 @@
-"""Typed parameters of the cabinet policies; ``configs/OpenCabinet{Drawer,Door}_{paper,default}.yaml``
-are their one source (no defaults here, so a YAML key cannot silently fall back to code)."""
+"""Typed parameters of the cabinet policies; the packaged ``configs/OpenCabinet{Drawer,Door}/default.yaml``
+(and its variants, ``base: default`` + what differs) are their one source: no defaults here, so a
+YAML key cannot silently fall back to code. ``Literal`` fields are checked on load (an unknown
+value is an error naming the allowed ones)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 from az_manipulator.config import load_policy_variant
 
@@ -20,7 +23,7 @@ class HandlePerception:
 
 @dataclass
 class GraspParams:
-    style: str  # "hook": finger pads behind the bar/knob, pulling presses it on them (default);
+    style: Literal["hook", "pinch"]  # "hook": finger pads behind the bar/knob, pulling presses it on them (default);
     # "pinch": pads on the part's middle, friction holds it (an antipodal grasp, the seed's)
     hook_behind_m: float  # hook: TCP this far behind the part's rear (pads reach 9 mm palm-wards)
     depth_m: float  # pinch: TCP this far behind the middle of the part it closes on
@@ -32,7 +35,7 @@ class GraspParams:
     max_opening_m: float  # widest object the fingers take (Panda: 0.08)
     slab_m: float  # points within this distance of a candidate centre decide its width
     cross_penalty_m: float  # score penalty (as if this far from the centroid) for closing along the long axis
-    knob_closing: str  # "horizontal" | "vertical": which way the fingers close on a knob first
+    knob_closing: Literal["horizontal", "vertical"]  # which way the fingers close on a knob first
     max_candidates: int
 
 
@@ -57,7 +60,8 @@ class MotionParams:
 
 @dataclass
 class DrawerParams:
-    mode: str  # "base": drive the base back, arm frozen (paper) | "arm": TCP line target, whole-body IK
+    pull: Literal["base", "whole_body"]  # base: drive the base back, arm frozen (the seed's);
+    # whole_body: the TCP follows a line target, the whole-body IK moves base and arm
     pull_speed_m_s: float  # how fast the pull target moves
     lead_m: float  # the pull target stays at most this far ahead of the measured opening
     min_open_m: float  # "open" needs at least this measured opening ...
@@ -70,7 +74,8 @@ class DrawerParams:
 
 @dataclass
 class DoorParams:
-    mode: str  # "base": drive the base diagonally, arm frozen (paper) | "arc": gripper arc about the hinge
+    swing: Literal["base", "arc"]  # base: drive the base diagonally, arm frozen, then let go and pry
+    # (the seed's tree); arc: the gripper is led round the hinge until open
     panel_thickness_m: float  # hinge line = this far behind the door's front face
     goal_rad: float  # open to at least this angle (the largest range is 2.1 rad; success needs 90 %)
     min_open_rad: float  # a stalled door counts as at its limit only beyond this angle
@@ -78,15 +83,15 @@ class DoorParams:
     stall_rad: float
     slip_m: float  # the hand went this much farther round (arc length) than the door: lost it
     # grasp-and-open phase
-    pull_speed_rad_s: float  # arc: commanded angle rate; base mode: unused
+    pull_speed_rad_s: float  # arc: commanded angle rate; swing base: unused
     lead_rad: float  # arc target at most this far ahead of the measured angle
     pinch_speed_rad_s: float  # a pinched handle (fingers stopped on it, not a knob) holds by friction
     pinch_lead_rad: float  # only (~6 N squeeze a finger): a slower, shorter lead, and the hand's
     # orientation follows the door instead of leading it (twisting a plate pries the fingers open)
     arc_yaw_free: bool  # the IK may turn the base while the hand swings round (a 110 deg arc needs it)
-    base_speed_m_s: float  # base mode: diagonal drive speed
-    diagonal_rad: float  # base mode: drive direction, this far from straight back (-x), away from the hinge
-    pull_until_rad: float  # base mode: switch to prying beyond this angle
+    base_speed_m_s: float  # swing/push base: drive speed
+    diagonal_rad: float  # swing base: drive direction, this far from straight back (-x), away from the hinge
+    pull_until_rad: float  # swing base: switch to prying beyond this angle
     max_pull_steps: int  # step budget of the grasp-and-open phase
     # pry / push phase (after letting go)
     push_min_rad: float  # the hand fits behind the door's free edge beyond this angle
@@ -95,7 +100,8 @@ class DoorParams:
     push_out_m: float  # go round: first this far beyond the free edge (radially)
     push_speed_rad_s: float
     push_lead_rad: float
-    push_with_base: bool  # paper: the base drives, arm frozen; default: the hand follows an arc
+    push: Literal["base", "arc"]  # base: the base drives along the arc's tangent, arm frozen (the seed's
+    # pry); arc: the hand follows an arc about the hinge
     max_push_steps: int
 
 
@@ -125,5 +131,5 @@ class CabinetPolicyConfig:
         cfg = load_policy_variant(cls, task, variant)
         need = "drawer" if task == "OpenCabinetDrawer" else "door"
         if getattr(cfg, need) is None:
-            raise ValueError(f"configs/{task}_{variant}.yaml lacks the {need!r} section")
+            raise ValueError(f"{task} policy variant {variant!r} lacks the {need!r} section")
         return cfg

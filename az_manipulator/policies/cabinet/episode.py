@@ -1,0 +1,186 @@
+"""What a cabinet policy knows about its episode, in one object on the blackboard
+(:data:`EPISODE_KEY`): updated once per step from the observation (the merged handle, its grasp
+candidates, the closed front's reference, how far the drawer / door has opened since, with a
+history for stall detection), and what the behaviours hand on to each other within an attempt
+(the grasp pose they went for, the planned base, the plan of a push round the door's edge).
+
+Sim-free: built only from the challenge observation and forward kinematics.
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from az_manipulator.planar import rot_z
+from az_manipulator.policies.cabinet import opening as O
+from az_manipulator.policies.cabinet import perception as P
+from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
+
+EPISODE_KEY = "episode"
+
+HISTORY_STEPS = 64  # enough for any stall window
+REESTIMATE_GROWTH = 1.05  # re-estimate the handle once its merged points grew by 5 %
+
+
+@dataclass
+class GraspChoice:
+    """The candidate an attempt goes for, with the wrist roll fixed when it was first chosen
+    (so the wrist never flips between two equal choices)."""
+    key: tuple  # (candidate label, grasp index)
+    R_WG: np.ndarray  # gripper (TCP) orientation in the world
+
+
+@dataclass
+class PushPlan:
+    """A push round a door's free edge: where to go, frozen when the move round the edge starts,
+    and the carrot of the Cartesian steps (shared by going round and reaching behind)."""
+    geometry: "object"  # the door's push geometry (opening_behaviours.PushGeometry)
+    theta0_rad: float  # the door's angle when the move started
+    R_WG: np.ndarray  # the hand's orientation for the move
+    waypoints: list  # closed-door-frame points round the edge
+    waypoint: int = 0  # the one being aimed at
+    carrot: dict = field(default_factory=dict)  # step_toward's state (empty: start at the TCP)
+
+
+class CabinetEpisode:
+    """One episode's state. The perception part changes only in :meth:`update` (once a step);
+    the behaviours change the rest where their docstrings say."""
+
+    def __init__(self, cfg: CabinetPolicyConfig, kind: Literal["drawer", "door"]):
+        self.cfg, self.kind = cfg, kind
+        h = cfg.handle
+        self.handle_points = P.PointAccumulator(h.voxel_m, h.max_points)
+        self.face_points = P.PointAccumulator(h.voxel_m, 4 * h.max_points)
+        self.handle: P.HandleEstimate | None = None
+        self.grasps: list[P.GraspCandidate] = []
+        self.touched = False  # fingers have closed on (or near) the handle since it was last merged
+        self.closed_ref: float | None = None  # drawer: front x when closed
+        self.hinge: O.Hinge | None = None
+        self.closed_direction: float | None = None
+        self.handle_angle = 0.0  # door angle at which the handle points were merged
+        self.progress: float | None = None  # drawer opening (m) or door angle (rad), from the cloud
+        self.at_limit = False  # the target stopped while being led: it is at its joint limit
+        self.handle_z: float | None = None  # handle height when closed (a door turns about z: it stays)
+        self.history: deque[float] = deque(maxlen=HISTORY_STEPS)
+        self.handle_now = np.zeros((0, 3))  # this step's handle points (for logs)
+        self._estimated_from = 1  # merged handle points the current estimate was made from
+        # ---- handed on between behaviours (kept over attempts, as the trees expect)
+        self.choice: GraspChoice | None = None  # PreGrasp / Grasp: the candidate and its roll
+        self.X_WG_grasp: tuple[np.ndarray, np.ndarray] | None = None  # Grasp: (p_W, R_WG) it went for
+        self.base_plan: np.ndarray | None = None  # PreGrasp: joint target whose base the Grasp keeps
+        self.push: PushPlan | None = None  # GoRoundEdge -> ReachBehindDoor -> PushDoor
+
+    # ------------------------------------------------------------------ per step
+    def update(self, handle_pts: np.ndarray, link_pts: np.ndarray) -> None:
+        self.handle_now = handle_pts
+        if not self.touched:
+            # The handle is still where it was merged: it is static until a finger touches it.
+            self.handle_points.add(handle_pts)
+            if self.closed_ref is None and self.hinge is None:
+                self.face_points.add(link_pts)
+        self._update_reference()
+        self._update_progress(link_pts)
+        if not self.touched and self._handle_grew():
+            self._update_handle()
+
+    def _update_reference(self) -> None:
+        """Freeze the closed front's reference once the handle is known (nothing has moved yet)."""
+        if self.handle is None or not self.handle.ready:
+            return
+        if self.kind == "drawer" and self.closed_ref is None:
+            self.closed_ref = O.front_x(self.face_points.points)
+        if self.kind == "door" and self.hinge is None:
+            d = self.cfg.door
+            pts = self.face_points.points
+            self.hinge = O.estimate_hinge(pts, self.handle.centroid, self.handle.face_x_m, d.panel_thickness_m)
+            if self.hinge is not None:
+                self.handle_z = float(self.handle.centroid[2])
+                self.closed_direction = O.panel_direction(pts, self.hinge, self._min_radius())
+
+    def _min_radius(self) -> float:
+        return 0.25 * self.hinge.width_m if self.hinge is not None else 0.0
+
+    def _update_progress(self, link_pts: np.ndarray) -> None:
+        value = None
+        if self.kind == "drawer" and self.closed_ref is not None:
+            x = O.front_x(link_pts)
+            value = None if x is None else self.closed_ref - x
+        elif self.kind == "door" and self.hinge is not None and self.closed_direction is not None:
+            value = O.door_angle(link_pts, self.hinge, self.closed_direction, self._min_radius())
+        if value is not None:
+            self.progress = value
+        if self.progress is not None:
+            self.history.append(self.progress)
+
+    def _handle_grew(self) -> bool:
+        """Re-estimate only when the merged handle changed enough to matter (or is not ready yet):
+        the estimate and its grasps cost a few milliseconds a step otherwise."""
+        n = len(self.handle_points)
+        if self.handle is not None and self.handle.ready and n < REESTIMATE_GROWTH * self._estimated_from:
+            return False
+        self._estimated_from = max(n, 1)
+        return True
+
+    def _update_handle(self) -> None:
+        pts = self.handle_points.points
+        if self.kind == "door" and self.hinge is not None and self.handle_angle != 0.0:
+            # Work in the closed door's frame: the candidates assume a front in a y-z plane.
+            pts = O.rotate_about_hinge(pts, self.hinge, -self.handle_angle)
+        face = self.face_points.points if self.handle_angle == 0.0 else np.zeros((0, 3))
+        self.handle = P.estimate_handle(pts, face, self.handle_points.steps_seen, self.cfg.handle)
+        if self.handle is None:
+            self.grasps = []
+            return
+        grasps = P.grasp_candidates(self.handle, pts, self.cfg.grasp, self.cfg.handle.round_ratio)
+        if self.kind == "door" and self.hinge is not None and self.handle_angle != 0.0:
+            grasps = [self._rotate_grasp(g, self.handle_angle) for g in grasps]
+        self.grasps = grasps
+
+    def _rotate_grasp(self, g: P.GraspCandidate, angle: float) -> P.GraspCandidate:
+        Rz = rot_z(self.hinge.open_sign * angle)
+        return P.GraspCandidate(O.rotate_about_hinge(g.position, self.hinge, angle), Rz @ g.closing_axis,
+                                Rz @ g.approach_axis, g.score, g.label)
+
+    # ------------------------------------------------------------------ questions (no side effects)
+    def references_ready(self) -> bool:
+        """The handle is merged, has grasps, and the closed front's reference is frozen."""
+        if self.handle is None or not self.handle.ready or not self.grasps:
+            return False
+        return self.closed_ref is not None if self.kind == "drawer" else self.hinge is not None
+
+    def stalled(self, steps: int, eps: float) -> bool:
+        """Progress grew by less than ``eps`` over the last ``steps`` steps."""
+        if len(self.history) <= steps:
+            return False
+        return self.history[-1] - self.history[-1 - steps] < eps
+
+    def grasp(self, index: int) -> P.GraspCandidate | None:
+        return self.grasps[index % len(self.grasps)] if self.grasps else None
+
+    # ------------------------------------------------------------------ what behaviours change
+    def choose_grasp(self, index: int, R_WG_now: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """(p_W of the grasp, R_WG, approach axis) of candidate ``index``; the roll is fixed (on
+        :attr:`choice`) the first time a candidate is asked for, nearest the hand's ``R_WG_now``."""
+        g = self.grasp(index)
+        if g is None:
+            return None
+        key = (g.label, index)
+        if self.choice is None or self.choice.key != key:
+            self.choice = GraspChoice(key, P.grasp_rotation(g.approach_axis, g.closing_axis, R_WG_now))
+        return g.position, self.choice.R_WG, g.approach_axis
+
+    def mark_touched(self) -> None:
+        self.touched = True
+
+    def forget_handle(self) -> None:
+        """After letting go: the handle may have moved, so merge it afresh."""
+        self.handle_points.reset()
+        self.handle, self.grasps, self.touched = None, [], False
+        self.handle_angle = self.progress if (self.kind == "door" and self.progress is not None) else 0.0
+
+    def mark_at_limit(self) -> None:
+        """The target stopped while being led: it is at its joint limit (the door counts as open)."""
+        self.at_limit = True

@@ -1,0 +1,410 @@
+"""Behaviours that open the target: pull a drawer; swing a door on its handle; push a door ajar
+from behind its free edge. Each checks "open" from the point cloud (how far the front moved
+from where it was when closed, as the seed did), and "at its limit" by a stall: the target no
+longer follows a motion that keeps leading it.
+
+The joint's range is not observable, and success needs 90 % of it: so a behaviour pulls on until
+the link stops (its limit), not to a fixed distance. Where the seed's motion differs (the base
+drives, the arm is frozen), it is its own class; the tree picks one from the config's ``Literal``
+field (``drawer.pull``, ``door.swing``, ``door.push``).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from az_manipulator.behavior.behaviours import ConditionBehaviour
+from az_manipulator.behavior.leaves import MotionCommand
+from az_manipulator.planar import rot_z, turn_between, yaw_of
+from az_manipulator.policies.cabinet.behaviours import (FINGER_WIDTH, IK_RESULT, CabinetBehaviour, CabinetMotion,
+                                                        IkFailureStreak)
+from az_manipulator.policies.cabinet.config import DoorParams
+from az_manipulator.policies.cabinet.episode import CabinetEpisode, PushPlan
+from az_manipulator.policies.cabinet.opening import Hinge, rotate_about_hinge
+from az_manipulator.policies.cabinet.perception import grasp_rotation
+from az_manipulator.robot_geometry import BASE_XY
+
+TANGENT_EPS_RAD = 1e-3  # step of the numerical tangent of a door arc
+
+
+class OpeningMotion(CabinetMotion):
+    """A motion that leads the target open. Per tick, :meth:`observe` records what the tick
+    found (the target at its limit on the episode; one more IK result in the failure streak),
+    then :meth:`done` / :meth:`failure` read it:
+
+    - done: :meth:`goal_reached`, or the target stalled although led, open beyond ``min_open``;
+    - failure: :meth:`slipped`, the IK failing ``IK_FAILURE_STREAK`` ticks running, or (where
+      ``STUCK_FAILS``) stalled short of ``min_open``.
+    """
+
+    STUCK_FAILS = True
+    WHAT = "target"  # for the messages
+
+    def __init__(self, name, board, robot, cfg, budget_steps: int, min_open: float, stall_steps: int,
+                 stall_eps: float):
+        super().__init__(name, board, robot, cfg, budget_steps)
+        self.min_open, self.stall_steps, self.stall_eps = min_open, stall_steps, stall_eps
+        self.ik = IkFailureStreak()
+
+    # ------------------------------------------------------------------ pure questions
+    def progress(self) -> float | None:
+        return self.episode.progress
+
+    def goal_reached(self) -> bool:
+        return False
+
+    def limit_reached(self) -> bool:
+        """The target stopped although we keep leading it, and it is open enough to be at its limit."""
+        p = self.progress()
+        return (self.steps >= self.stall_steps + 2 and p is not None and p >= self.min_open
+                and self.episode.stalled(self.stall_steps, self.stall_eps))
+
+    def slipped(self) -> str | None:
+        return None
+
+    def stuck(self) -> str | None:
+        e = self.episode
+        if self.steps > 2 * self.stall_steps + 4 and e.stalled(2 * self.stall_steps, self.stall_eps) \
+                and (e.progress or 0.0) < self.min_open:
+            return f"{e.kind} stuck at {e.progress or 0.0:.3f}"
+        return None
+
+    def unreachable(self) -> str:
+        return f"{self.WHAT} target unreachable"
+
+    # ------------------------------------------------------------------ MotionBehaviour hooks
+    def observe(self) -> None:
+        if self.goal_reached():
+            return
+        if self.limit_reached():
+            self.episode.mark_at_limit()
+            return
+        if self.slipped() is None:
+            self.ik.count(self.read(IK_RESULT))
+
+    def done(self) -> bool:
+        return self.goal_reached() or self.limit_reached()
+
+    def failure(self) -> str | None:
+        reason = self.slipped()
+        if reason:
+            return reason
+        if self.ik.failing:
+            return self.unreachable()
+        return self.stuck() if self.STUCK_FAILS else None
+
+
+# ====================================================================== drawer
+class PullDrawer(OpeningMotion):
+    """Pull straight back (-x, the drawer's axis), the pull target led from the hand and from
+    the drawer front: at the drawer's limit the hand must stop too, or it stretches the grip
+    until the handle slips out."""
+
+    WHAT = "pull"
+
+    def __init__(self, name, board, robot, cfg):
+        d = cfg.drawer
+        super().__init__(name, board, robot, cfg, cfg.tree.pull_steps, d.min_open_m, d.stall_steps, d.stall_m)
+        self.p_W0 = self.R_WG = self.q0 = None  # hand and joint target when the pull started
+        self.s_m = 0.0  # commanded travel
+        self.open0_m = 0.0  # drawer opening when the pull started
+
+    def start(self) -> None:
+        X = self.X_WG()
+        grasp = self.episode.X_WG_grasp
+        self.p_W0 = X[:3, 3].copy()
+        self.R_WG = grasp[1] if grasp else X[:3, :3].copy()
+        self.s_m, self.q0, self.open0_m = 0.0, self.held_target(), self.episode.progress or 0.0
+
+    def travelled(self) -> float:
+        return float(self.p_W0[0] - self.X_WG()[0, 3])
+
+    def opened(self) -> float:
+        return (self.episode.progress or 0.0) - self.open0_m
+
+    def slipped(self) -> str | None:
+        d = self.cfg.drawer
+        if d.slip_check and (not self.holding() or self.travelled() - self.opened() > d.slip_m):
+            return f"handle slipped at opening {self.episode.progress or 0.0:.3f} m (hand {self.travelled():.3f} m back)"
+        return None
+
+    def advance(self) -> None:
+        d = self.cfg.drawer
+        self.s_m = min(self.s_m + d.pull_speed_m_s * self.robot.dt_s, self.travelled() + d.lead_m,
+                       self.opened() + 2 * d.lead_m, d.max_travel_m)
+
+
+class PullDrawerWholeBody(PullDrawer):
+    """The TCP follows a line target; the whole-body IK moves base and arm."""
+
+    def command(self) -> MotionCommand:
+        self.advance()
+        return self.reach_cmd(self.p_W0 - np.array([self.s_m, 0.0, 0.0]), self.R_WG, "close")
+
+
+class PullDrawerByBase(PullDrawer):
+    """The seed's pull: the base drives back, the arm frozen at its joint target."""
+
+    def command(self) -> MotionCommand:
+        self.advance()
+        q = self.q0.copy()
+        q[BASE_XY.start] -= self.s_m  # base x: world -x is the drawer's axis
+        return self.hold_cmd(q, "close")
+
+
+PULL_DRAWER = {"whole_body": PullDrawerWholeBody, "base": PullDrawerByBase}
+
+
+# ====================================================================== door, on its handle
+def _bearing(p_W: np.ndarray, hinge: Hinge) -> float:
+    return yaw_of((p_W[0] - hinge.x_m, p_W[1] - hinge.y_m))
+
+
+class SwingDoor(OpeningMotion):
+    """Open the door on its handle, up to ``until_rad``."""
+
+    WHAT = "swing"
+
+    def __init__(self, name, board, robot, cfg, until_rad: float):
+        d = cfg.door
+        super().__init__(name, board, robot, cfg, d.max_pull_steps, d.min_open_rad, d.stall_steps, d.stall_rad)
+        self.until_rad = until_rad
+        self.theta0 = self.bearing0 = 0.0  # door angle and hand bearing about the hinge at the start
+        self.q0 = self.R_WG_closed = None
+        self.s_m = self.cmd_rad = 0.0
+        self.pinched = False
+        self.speed_rad_s = self.lead_rad = 0.0
+
+    def start(self) -> None:
+        e, d = self.episode, self.cfg.door
+        X = self.X_WG()
+        self.theta0 = e.progress or 0.0
+        grasp = e.X_WG_grasp
+        R_WG = grasp[1] if grasp else X[:3, :3]
+        # A pinch (fingers stopped on the part, and no knob behind them) holds by friction only.
+        self.pinched = (self.read(FINGER_WIDTH) >= self.cfg.motion.min_hold_width_m and e.handle is not None
+                        and not e.handle.is_round(self.cfg.handle.round_ratio))
+        self.speed_rad_s, self.lead_rad = (d.pinch_speed_rad_s, d.pinch_lead_rad) if self.pinched else \
+            (d.pull_speed_rad_s, d.lead_rad)
+        self.bearing0 = _bearing(X[:3, 3], e.hinge)
+        self.q0, self.s_m, self.cmd_rad = self.held_target(), 0.0, self.theta0
+        self.R_WG_closed = rot_z(-e.hinge.open_sign * self.theta0) @ R_WG
+
+    def hand_angle(self) -> float:
+        h = self.episode.hinge
+        return self.theta0 + h.open_sign * turn_between(self.bearing0, _bearing(self.X_WG()[:3, 3], h))
+
+    def goal_reached(self) -> bool:
+        p = self.progress()
+        return p is not None and p >= self.until_rad
+
+    def slipped(self) -> str | None:
+        e = self.episode
+        hand = self.hand_angle()
+        ahead = (hand - (e.progress if e.progress is not None else hand)) * e.hinge.width_m
+        if not self.holding() or ahead > self.cfg.door.slip_m:
+            return f"handle slipped at {e.progress or 0.0:.2f} rad (hand {hand:.2f} rad)"
+        return None
+
+    def unreachable(self) -> str:
+        return f"swing target unreachable at {self.episode.progress or 0.0:.2f} rad"
+
+
+class SwingDoorArc(SwingDoor):
+    """The hand is led round the estimated hinge a little ahead of where the door is; each target
+    is the hand's own position turned by a lead, so an error in the hinge estimate is not forced
+    onto the handle."""
+
+    def command(self) -> MotionCommand:
+        h = self.episode.hinge
+        theta = self.hand_angle()
+        door = self.episode.progress if self.episode.progress is not None else theta
+        # Lead from the hand and from the door: at the door's limit the hand must stop too, or
+        # it stretches the grip until the handle slips out.
+        self.cmd_rad = min(self.cmd_rad + self.speed_rad_s * self.robot.dt_s, theta + self.lead_rad,
+                           door + 2 * self.lead_rad, self.until_rad + self.lead_rad)
+        # Never stand still behind the command: a hand sliding along a pinched plate reads as
+        # ahead of the door, and a zero lead would stall a door that is still free to turn.
+        lead = max(self.cmd_rad - theta, 0.5 * self.lead_rad if door < self.until_rad else 0.0)
+        p_W = rotate_about_hinge(self.X_WG()[:3, 3], h, lead)
+        R_WG = rot_z(h.open_sign * (theta + (0.0 if self.pinched else lead))) @ self.R_WG_closed
+        return self.reach_cmd(p_W, R_WG, "close", loose=2.0, yaw=self.cfg.door.arc_yaw_free)
+
+
+class SwingDoorByBase(SwingDoor):
+    """The seed's swing: the base drives diagonally back and away from the hinge side, the arm
+    frozen at its joint target."""
+
+    def command(self) -> MotionCommand:
+        h, d = self.episode.hinge, self.cfg.door
+        away = -np.sign(h.y_m) if h.y_m != 0 else 1.0  # away from the hinge's side
+        direction = np.array([-np.cos(d.diagonal_rad), away * np.sin(d.diagonal_rad)])
+        self.s_m += d.base_speed_m_s * self.robot.dt_s
+        q = self.q0.copy()
+        q[BASE_XY] += direction * self.s_m
+        return self.hold_cmd(q, "close")
+
+
+SWING_DOOR = {"arc": SwingDoorArc, "base": SwingDoorByBase}
+
+
+# ====================================================================== door, from behind its free edge
+class PushGeometry:
+    """Points behind the door's free edge, in the closed door's frame, turned to the door's angle."""
+
+    def __init__(self, episode: CabinetEpisode, d: DoorParams):
+        h = episode.hinge
+        self.hinge, self.sign = h, h.open_sign  # the free edge lies at y = hinge + open_sign * width
+        z = episode.handle_z
+        free = lambda r: h.y_m + h.open_sign * r  # noqa: E731
+        front = h.x_m - d.panel_thickness_m
+        self.side = np.array([front - d.push_out_m, free(h.width_m + d.push_out_m), z])
+        self.out = np.array([h.x_m + d.push_offset_m, free(h.width_m + d.push_out_m), z])
+        self.contact = np.array([h.x_m + d.push_offset_m, free(h.width_m - d.push_inset_m), z])
+        # The hand points along the panel towards the hinge, its wide side upright (fits the gap).
+        inward = np.array([0.0, -h.open_sign, 0.0])
+        self.R_WG_closed = grasp_rotation(inward, np.array([0.0, 0.0, 1.0]), None)
+
+    def at(self, p: np.ndarray, angle: float) -> np.ndarray:
+        return rotate_about_hinge(p, self.hinge, angle)
+
+    def rotation(self, angle: float, R_WG_now: np.ndarray) -> np.ndarray:
+        R = rot_z(self.sign * angle) @ self.R_WG_closed
+        flipped = np.column_stack([-R[:, 0], -R[:, 1], R[:, 2]])  # the symmetric hand: nearer roll
+        return flipped if np.trace(R_WG_now.T @ flipped) > np.trace(R_WG_now.T @ R) else R
+
+    def tangent(self, angle: float) -> np.ndarray:
+        a, b = self.at(self.contact, angle), self.at(self.contact, angle + TANGENT_EPS_RAD)
+        t = (b - a)[:2]
+        return t / np.linalg.norm(t)
+
+
+class GoRoundEdge(CabinetMotion):
+    """Go round the free edge of the ajar door (beside it, then beyond it). Starts the push plan
+    (:attr:`CabinetEpisode.push`) the next two behaviours follow."""
+
+    def __init__(self, name, board, robot, cfg):
+        super().__init__(name, board, robot, cfg, cfg.door.max_push_steps // 2)
+
+    def start(self) -> None:
+        e = self.episode
+        geo = PushGeometry(e, self.cfg.door)
+        theta0 = e.progress or 0.0
+        e.push = PushPlan(geo, theta0, geo.rotation(theta0, self.X_WG()[:3, :3]), [geo.side, geo.out])
+
+    def goal(self) -> tuple[np.ndarray, np.ndarray]:
+        plan = self.episode.push
+        return plan.geometry.at(plan.waypoints[plan.waypoint], plan.theta0_rad), plan.R_WG
+
+    def done(self) -> bool:
+        plan = self.episode.push
+        return plan.waypoint == len(plan.waypoints) - 1 and self.reached(*self.goal(), scale=2.0)
+
+    def command(self) -> MotionCommand:
+        plan = self.episode.push
+        p_W, R_WG = self.goal()
+        if self.reached(p_W, R_WG, scale=2.0) and plan.waypoint < len(plan.waypoints) - 1:
+            plan.waypoint += 1
+            p_W, R_WG = self.goal()
+        return self.reach_cmd(*self.step_toward(plan.carrot, p_W, R_WG), "close")
+
+
+class ReachBehindDoor(CabinetMotion):
+    """From beyond the edge to the contact point behind the door's back face."""
+
+    def __init__(self, name, board, robot, cfg):
+        super().__init__(name, board, robot, cfg, cfg.door.max_push_steps // 3)
+
+    def goal(self) -> tuple[np.ndarray, np.ndarray]:
+        plan = self.episode.push
+        return plan.geometry.at(plan.geometry.contact, plan.theta0_rad), plan.R_WG
+
+    def done(self) -> bool:
+        return self.reached(*self.goal(), scale=2.0)
+
+    def command(self) -> MotionCommand:
+        return self.reach_cmd(*self.step_toward(self.episode.push.carrot, *self.goal()), "close")
+
+
+class PushDoor(OpeningMotion):
+    """Push the door's back face open, up to ``goal_rad``. A push that stalls early is no
+    failure of its own: the budget ends it."""
+
+    STUCK_FAILS = False
+    WHAT = "push"
+
+    def __init__(self, name, board, robot, cfg):
+        d = cfg.door
+        super().__init__(name, board, robot, cfg, d.max_push_steps, d.min_open_rad, d.stall_steps, d.stall_rad)
+        self.cmd_rad = 0.0
+        self.q0 = self.p_W_base = None  # joint target and base xy when the push started
+
+    def start(self) -> None:
+        self.cmd_rad = self.episode.progress or self.episode.push.theta0_rad
+        self.q0 = self.held_target()
+        self.p_W_base = self.held_target()[BASE_XY].copy()
+
+    def door_angle(self) -> float:
+        return self.episode.progress if self.episode.progress is not None else self.cmd_rad
+
+    def goal_reached(self) -> bool:
+        p = self.progress()
+        return p is not None and p >= self.cfg.door.goal_rad
+
+    def unreachable(self) -> str:
+        return f"push target unreachable at {self.episode.progress or 0.0:.2f} rad"
+
+
+class PushDoorArc(PushDoor):
+    """The hand follows the contact point's arc a lead ahead of the door."""
+
+    def command(self) -> MotionCommand:
+        d, geo = self.cfg.door, self.episode.push.geometry
+        theta = self.door_angle()
+        self.cmd_rad = min(self.cmd_rad + d.push_speed_rad_s * self.robot.dt_s, theta + d.push_lead_rad,
+                           d.goal_rad + d.push_lead_rad)
+        a = self.cmd_rad
+        return self.reach_cmd(geo.at(geo.contact, a), geo.rotation(a, self.X_WG()[:3, :3]), "close", loose=2.0)
+
+
+class PushDoorByBase(PushDoor):
+    """The seed's pry: the base drives along the arc's tangent, the arm frozen; lead-limited like
+    the arc (the base stops when the door stops following it)."""
+
+    def command(self) -> MotionCommand:
+        d, plan = self.cfg.door, self.episode.push
+        theta = self.door_angle()
+        step = d.base_speed_m_s * self.robot.dt_s
+        travelled = float(np.linalg.norm(self.p_W_base - self.q0[BASE_XY]))
+        allowed = (theta - plan.theta0_rad + d.push_lead_rad) * plan.geometry.hinge.width_m
+        if travelled < allowed:
+            self.p_W_base = self.p_W_base + plan.geometry.tangent(theta) * step
+        q = self.q0.copy()
+        q[BASE_XY] = self.p_W_base
+        return self.hold_cmd(q, "close")
+
+
+PUSH_DOOR = {"arc": PushDoorArc, "base": PushDoorByBase}
+
+
+# ====================================================================== conditions
+class DoorAjar(CabinetBehaviour, ConditionBehaviour):
+    """Open far enough for the hand to fit between the door and the cabinet front."""
+
+    def __init__(self, name, board, cfg):
+        self.cfg = cfg
+        super().__init__(name, board)
+
+    def holds(self) -> bool:
+        return (self.episode.progress or 0.0) >= self.cfg.door.push_min_rad
+
+
+class DoorOpen(CabinetBehaviour, ConditionBehaviour):
+    """At its goal angle, or stopped at its limit while being led."""
+
+    def __init__(self, name, board, cfg):
+        self.cfg = cfg
+        super().__init__(name, board)
+
+    def holds(self) -> bool:
+        e = self.episode
+        return e.at_limit or (e.progress or 0.0) >= self.cfg.door.goal_rad

@@ -1,0 +1,82 @@
+"""The cabinet policies' behavior trees, built from the config (the seed's and our better ones).
+
+- paper: the seed's trees. Drawer: pre-grasp, grasp, close, drive the base back (arm frozen)
+  until open. Door: pre-grasp, grasp, close, drive the base diagonally away from the hinge
+  side until ajar, let go, go round the free edge and pry the door with the base.
+- default: the drawer is pulled along a line target by the whole body and re-grasped when the
+  handle slips; the door is led round the estimated hinge on its handle (the hand a little ahead
+  of the door each step, the base following by IK), and pushed from behind its free edge when
+  the handle is lost with the door ajar. Failed sub-goals retry with the next-best grasp, and
+  after every attempt failed the tree starts over, so the whole episode is used.
+
+Both let go (or keep holding, paper drawer) and hold still once open: success needs the link
+static for 10 steps.
+"""
+from __future__ import annotations
+
+import py_trees
+
+from az_manipulator.behavior.blackboard import FeatureBoard
+from az_manipulator.behavior.retry import RetryWithNextGrasp
+from az_manipulator.policies.cabinet.behaviours import (CabinetRobot, CloseGripper, FindHandle, Grasp, HoldStill,
+                                                        PreGrasp, let_go)
+from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
+from az_manipulator.policies.cabinet.opening_behaviours import (PULL_DRAWER, PUSH_DOOR, SWING_DOOR, DoorAjar,
+                                                                DoorOpen, GoRoundEdge, ReachBehindDoor)
+
+Sequence = py_trees.composites.Sequence
+Selector = py_trees.composites.Selector
+
+
+def _grasp(board, robot, cfg) -> list:
+    """Let go of what is held, merge the handle afresh, then reach, grasp and close on it."""
+    return [let_go(board, robot, cfg), FindHandle("RefreshHandle", board, robot, cfg, cfg.tree.find_handle_steps),
+            PreGrasp("PreGrasp", board, robot, cfg), Grasp("Grasp", board, robot, cfg),
+            CloseGripper("CloseGripper", board, robot, cfg)]
+
+
+def _finish(board, robot, cfg) -> list:
+    if cfg.tree.release_at_end:
+        return [let_go(board, robot, cfg, "AfterOpen"), HoldStill("HoldStill", board, robot, cfg)]
+    return [HoldStill("HoldOpen", board, robot, cfg, fingers="close")]
+
+
+def _root(name: str, steps: list, board, robot, cfg) -> py_trees.behaviour.Behaviour:
+    task = Sequence(name, memory=True, children=steps)
+    if cfg.tree.retry_whole_task:
+        return task  # a failed root restarts on the next tick: the episode's time is used
+    return Selector(f"{name}OrGiveUp", memory=True, children=[task, HoldStill("GaveUp", board, robot, cfg)])
+
+
+def _find(board, robot, cfg) -> FindHandle:
+    return FindHandle("FindHandle", board, robot, cfg, cfg.handle.never_seen_steps)
+
+
+def drawer_tree(board: FeatureBoard, robot: CabinetRobot, cfg: CabinetPolicyConfig) -> py_trees.behaviour.Behaviour:
+    pull = PULL_DRAWER[cfg.drawer.pull]("PullOpen", board, robot, cfg)
+    attempt = Sequence("GraspAndPull", memory=True, children=_grasp(board, robot, cfg) + [pull])
+    tries = RetryWithNextGrasp("TryGrasps", attempt, board, cfg.tree.max_attempts)
+    return _root("OpenCabinetDrawer", [_find(board, robot, cfg), tries] + _finish(board, robot, cfg), board, robot, cfg)
+
+
+def push_open(board, robot, cfg, suffix: str = "") -> py_trees.behaviour.Behaviour:
+    """Go round the free edge of an ajar door and push its back face (``door.push``: the hand on
+    an arc, or the seed's pry with the base)."""
+    return Sequence(f"PushOpen{suffix}", memory=True, children=[
+        GoRoundEdge(f"GoRoundEdge{suffix}", board, robot, cfg), ReachBehindDoor(f"ReachBehindDoor{suffix}", board, robot, cfg),
+        PUSH_DOOR[cfg.door.push](f"PushDoor{suffix}", board, robot, cfg)])
+
+
+def door_tree(board: FeatureBoard, robot: CabinetRobot, cfg: CabinetPolicyConfig) -> py_trees.behaviour.Behaviour:
+    d = cfg.door
+    seed_swing = d.swing == "base"  # the seed: swing until ajar, then always let go and pry it further
+    swing = SWING_DOOR[d.swing]("SwingOpen", board, robot, cfg, d.pull_until_rad if seed_swing else d.goal_rad)
+    grasp_and_swing = _grasp(board, robot, cfg) + [swing]
+    if seed_swing:
+        grasp_and_swing += [let_go(board, robot, cfg, "ToPry"), push_open(board, robot, cfg, "Pry")]
+    push_branch = Sequence("PushBranch", memory=True, children=[
+        DoorAjar("DoorAjar", board, cfg), let_go(board, robot, cfg, "ToPush"), push_open(board, robot, cfg)])
+    open_door = Selector("OpenDoor", memory=True, children=[
+        DoorOpen("DoorOpen", board, cfg), push_branch, Sequence("GraspAndSwing", memory=True, children=grasp_and_swing)])
+    tries = RetryWithNextGrasp("TryOpen", open_door, board, cfg.tree.max_attempts)
+    return _root("OpenCabinetDoor", [_find(board, robot, cfg), tries] + _finish(board, robot, cfg), board, robot, cfg)
