@@ -1,6 +1,8 @@
 """Perception unit tests: synthetic geometry, bad input (hypothesis), the sim-free boundary.
 
-No simulator here; the accuracy tests on recorded fixtures are in test_perception_fixtures.py.
+The cabinet handle, grasps and opening are the cabinet policies' own perception
+(:mod:`az_manipulator.policies.cabinet.perception`, ``.opening``). No simulator here; the
+accuracy tests on recorded fixtures are in test_perception_fixtures.py.
 """
 import ast
 import subprocess
@@ -14,17 +16,20 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from az_manipulator.obs_format import ObservationError, agent_layout
-from az_manipulator.perception import (HandleAccumulator, OpeningTracker, PerceptionConfig, capture_front,
-                                       default_config, door_opening, drawer_opening, estimate_chair_frame,
-                                       estimate_handle, estimate_rim, fit_plane, sample_antipodal_grasps,
-                                       split_observation, voxel_downsample)
+from az_manipulator.perception import (PerceptionConfig, default_config, estimate_chair_frame, estimate_rim,
+                                       fit_plane, split_observation, voxel_downsample)
 from az_manipulator.perception.cloud import largest_cluster, valid_points
 from az_manipulator.perception.fixtures import Frame, load_fixture, save_fixture
-from az_manipulator.perception.grasps import estimate_normals, estimate_normals_numpy
 from az_manipulator.perception.planes import Plane
+from az_manipulator.policies.cabinet import opening as O
+from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
+from az_manipulator.policies.cabinet.perception import (PointAccumulator, estimate_handle, grasp_candidates,
+                                                        grasp_rotation, target_points)
 
-PERCEPTION_DIR = Path(__file__).resolve().parents[1] / "az_manipulator" / "perception"
+PACKAGE_DIR = Path(__file__).resolve().parents[1] / "az_manipulator"
+PERCEPTION_DIRS = (PACKAGE_DIR / "perception", PACKAGE_DIR / "policies" / "cabinet")
 CFG = default_config()
+CAB = CabinetPolicyConfig.load("OpenCabinetDrawer", "default")  # the handle and grasp parameters
 HYP = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -123,8 +128,12 @@ def test_perception_never_imports_the_simulator():
             "import az_manipulator.perception as P\n"
             "import az_manipulator.perception.fixtures\n"
             "import numpy as np\n"
-            "acc = P.HandleAccumulator(); acc.add(np.random.rand(60, 3) * 0.05 + [0, 0, 0.5])\n"
-            "P.sample_antipodal_grasps(acc.points, acc.estimate)\n"
+            "from az_manipulator.policies.cabinet import perception as H\n"
+            "from az_manipulator.policies.cabinet.config import CabinetPolicyConfig\n"
+            "cfg = CabinetPolicyConfig.load('OpenCabinetDrawer')\n"
+            "pts = np.random.rand(60, 3) * 0.05 + [0, 0, 0.5]\n"
+            "est = H.estimate_handle(pts, pts + [0.05, 0, 0], 1, cfg.handle)\n"
+            "H.grasp_candidates(est, pts, cfg.grasp, cfg.handle.round_ratio)\n"
             "bad = [m for m in sys.modules if m.split('.')[0] in ('mani_skill', 'sapien')]\n"
             "assert not bad, bad\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
@@ -132,7 +141,7 @@ def test_perception_never_imports_the_simulator():
 
 
 def test_perception_sources_name_no_simulator_module():
-    for path in PERCEPTION_DIR.glob("*.py"):
+    for path in (p for d in PERCEPTION_DIRS for p in d.glob("*.py")):
         tree = ast.parse(path.read_text())
         for node in ast.walk(tree):
             names = []
@@ -149,8 +158,7 @@ def test_perception_sources_name_no_simulator_module():
 
 def test_config_loads_every_section_and_refuses_typos(tmp_path):
     cfg = PerceptionConfig.load()
-    assert cfg.handle.ready_min_points == 50 and cfg.handle.ready_min_steps == 10
-    assert cfg.grasp.max_width_m < cfg.grasp.gripper_max_opening_m == 0.08
+    assert cfg.cloud.ground_z_m > 0 and cfg.rim.min_points > 0 and cfg.chair.min_points > 0
     bad = tmp_path / "p.yaml"
     bad.write_text((Path(__file__).resolve().parents[1] / "az_manipulator" / "configs" / "perception.yaml").read_text()
                    .replace("ground_z_m", "groundz_m"))
@@ -228,114 +236,128 @@ def test_split_observation_on_random_clouds_never_fails(xyz, seed):
 
 
 # --------------------------------------------------------------------------------------------
-# Handles and grasps
+# Handles and grasps (the cabinet policies' perception)
 # --------------------------------------------------------------------------------------------
+def _estimate(handle, front, steps_seen=1):
+    return estimate_handle(np.asarray(handle, float), np.asarray(front, float), steps_seen, CAB.handle)
+
+
+def _grasps(est, handle):
+    return grasp_candidates(est, np.asarray(handle, float), CAB.grasp, CAB.handle.round_ratio)
+
+
 @pytest.mark.parametrize("vertical", [False, True])
-def test_bar_handle_centroid_orientation_and_grasps(vertical):
+def test_bar_handle_centroid_shape_and_grasps(vertical):
     rng = np.random.default_rng(1)
     handle, front, centre = bar_handle_scene(rng, vertical)
-    acc = HandleAccumulator()
-    est = acc.add(handle, front)
-    assert est.seen and est.ready
-    assert est.orientation == ("vertical" if vertical else "horizontal")
-    assert np.linalg.norm(est.centroid_m - centre) < 0.01
-    assert abs(est.front_normal @ [-1, 0, 0]) > 0.99 and est.front_normal[0] < 0
-    grasps = sample_antipodal_grasps(acc.points, est, acc.surface_points)
-    assert grasps
+    est = _estimate(handle, front)
+    assert est.ready and est.n_points == len(handle)
+    assert est.shape(CAB.handle.round_ratio) == ("vertical" if vertical else "horizontal")
+    assert np.linalg.norm(est.centroid[1:] - centre[1:]) < 0.005  # in the front plane
+    assert est.front_x_m == pytest.approx(centre[0] - 0.008, abs=0.002)  # the bar's seen front
+    assert est.face_x_m == pytest.approx(0.0, abs=1e-9) and est.depth_m > 0
+    grasps = _grasps(est, handle)
+    assert 0 < len(grasps) <= CAB.grasp.max_candidates
     best = grasps[0]
-    assert np.linalg.norm(best.position_m - centre) < 0.02
-    assert np.allclose(best.approach, [1, 0, 0], atol=1e-6)  # into the front
-    expected_closing = [0, 0, 1] if not vertical else [0, 1, 0]
-    assert abs(best.closing @ expected_closing) > 0.999
-    assert best.kind == ("vertical" if not vertical else "horizontal")
-    assert 0.01 < best.width_m <= CFG.grasp.max_width_m
-    r = best.rotation
-    assert np.allclose(r.T @ r, np.eye(3), atol=1e-9) and np.linalg.det(r) > 0
-    assert best.clearance_m >= CFG.grasp.min_clearance_m
-    assert all(a.score >= b.score for a, b in zip(grasps, grasps[1:]))
+    assert np.allclose(best.approach_axis, [1, 0, 0])  # into the front
+    expected_closing = [0, 0, 1] if not vertical else [0, 1, 0]  # across the bar
+    assert abs(best.closing_axis @ expected_closing) == pytest.approx(1.0)
+    assert np.linalg.norm(best.position[1:] - centre[1:]) < 0.01
+    # hook: the TCP behind the bar, kept the clearance off the face
+    assert est.front_x_m < best.position[0] <= est.face_x_m - CAB.grasp.face_clearance_m + 1e-9
+    assert all(a.score <= b.score for a, b in zip(grasps, grasps[1:]))
+    R = grasp_rotation(best.approach_axis, best.closing_axis, None)
+    assert np.allclose(R.T @ R, np.eye(3), atol=1e-9) and np.linalg.det(R) > 0
+    assert np.allclose(R[:, 2], best.approach_axis) and abs(R[:, 1] @ best.closing_axis) == pytest.approx(1.0)
 
 
-def test_knob_is_classified_as_knob():
+def test_grasp_rotation_keeps_the_roll_nearer_the_hand():
+    R = grasp_rotation(np.array([1.0, 0, 0]), np.array([0, 0, 1.0]), None)
+    flipped = np.column_stack([-R[:, 0], -R[:, 1], R[:, 2]])
+    assert np.allclose(grasp_rotation(np.array([1.0, 0, 0]), np.array([0, 0, 1.0]), flipped), flipped)
+
+
+def test_knob_is_round_and_gets_grasps_both_ways():
     rng = np.random.default_rng(2)
     d = rng.normal(size=(3000, 3))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     centre = np.array([-0.05, 0.0, 0.7])
     knob = _visible(centre + 0.015 * d, d, np.array([-1.0, 0.0, 1.4]))
     front = np.column_stack([np.zeros(2000), rng.uniform(-0.3, 0.3, 2000), rng.uniform(0.5, 0.9, 2000)])
-    acc = HandleAccumulator()
-    est = acc.add(knob, front)
-    assert est.orientation == "knob"
-    assert np.linalg.norm(est.centroid_m - centre) < 0.01
-    assert sample_antipodal_grasps(acc.points, est, acc.surface_points)
+    est = _estimate(knob, front)
+    assert est.is_round(CAB.handle.round_ratio) and est.shape(CAB.handle.round_ratio) == "knob"
+    assert np.linalg.norm(est.centroid[1:] - centre[1:]) < 0.005
+    closings = {tuple(np.round(g.closing_axis).astype(int)) for g in _grasps(est, knob)}
+    assert closings == {(0, 1, 0), (0, 0, 1)}
+    first = _grasps(est, knob)[0].closing_axis  # the configured knob closing first (drawer: vertical)
+    assert np.allclose(first, [0, 0, 1] if CAB.grasp.knob_closing == "vertical" else [0, 1, 0])
 
 
-def test_accumulator_ready_after_50_points_or_10_steps():
-    acc = HandleAccumulator()
-    few = np.array([[0.0, 0.0, 0.5], [0.0, 0.01, 0.5], [0.0, 0.02, 0.5], [0.0, 0.03, 0.5], [0.0, 0.04, 0.5],
-                    [0.0, 0.05, 0.5]])
+def test_handle_ready_after_50_points_or_10_steps():
+    acc = PointAccumulator(CAB.handle.voxel_m, CAB.handle.max_points)
+    few = np.array([[0.0, 0.01 * k, 0.5] for k in range(6)])
     for step in range(1, 10):
-        est = acc.add(few)
-        assert est.seen and not est.ready, step  # 6 distinct points, fewer than 10 steps
-    assert acc.add(few).ready  # the 10th step
+        acc.add(few)
+        est = _estimate(acc.points, np.zeros((0, 3)), acc.steps_seen)
+        assert est is not None and not est.ready, step  # 6 distinct points, fewer than 10 steps
+    acc.add(few)
+    assert _estimate(acc.points, np.zeros((0, 3)), acc.steps_seen).ready  # the 10th step
     acc.reset()
-    assert not acc.estimate.seen and acc.n_steps == 0
+    assert len(acc) == 0 and acc.steps_seen == 0
     grid = np.stack(np.meshgrid(np.arange(10) * 0.01, np.arange(6) * 0.01, [0.5]), -1).reshape(-1, 3)
-    assert acc.add(grid).ready  # 60 points at once
+    acc.add(grid)
+    assert _estimate(acc.points, np.zeros((0, 3)), acc.steps_seen).ready  # 60 points at once
 
 
-def test_accumulator_merges_and_voxelises_repeated_views():
-    acc = HandleAccumulator()
+def test_accumulator_merges_on_a_voxel_grid_and_drops_the_oldest():
+    acc = PointAccumulator(0.002, 300)
     p = np.random.default_rng(3).uniform(0, 0.1, (200, 3))
     acc.add(p)
-    n1 = len(acc.points)
+    n1 = len(acc)
     acc.add(p)
-    assert len(acc.points) == n1 and acc.n_steps == 2
+    assert len(acc) == n1 and acc.steps_seen == 2  # a still camera adds nothing
+    acc.add(np.zeros((0, 3)))
+    assert acc.steps_seen == 2  # an empty view is not a step in view
+    acc.add(p + 0.5)  # 200 new points on top of 200: the cap keeps the newest 300
+    assert len(acc) == 300
+    assert (acc.points[-200:] >= 0.5).all() and (acc.points[:100] <= 0.1).all()
 
 
-def test_empty_and_bad_handle_input_is_not_seen():
-    acc = HandleAccumulator()
-    assert not acc.add(np.zeros((0, 3))).seen
-    assert not acc.add(np.full((10, 3), np.nan)).seen
-    assert not acc.add(None).seen
-    assert not estimate_handle(np.zeros((2, 3))).seen
-    assert sample_antipodal_grasps(np.zeros((0, 3)), acc.estimate) == []
-    with pytest.raises(ObservationError):
-        acc.add(np.zeros((4, 2)))
+def test_target_points_drop_bad_rows_and_split_the_masks():
+    xyz = np.array([[0, 0, 0.5], [np.nan, 0, 0.5], [0.1, 0, 0.5], [0, np.inf, 0.5], [9, 9, 9]], np.float32)
+    seg = np.array([[1, 1, 0], [1, 1, 0], [0, 1, 0], [0, 1, 0], [0, 0, 1]], bool)
+    handle, link = target_points({"xyz": xyz, "seg": seg}, 0, 1)
+    assert handle.tolist() == [[0, 0, 0.5]] and np.allclose(link, [[0.1, 0, 0.5]])
+    assert _estimate(np.zeros((0, 3)), link) is None
+    est = _estimate(handle, np.zeros((0, 3)))  # no link points: the face is the handle's rear
+    assert est.face_x_m >= est.front_x_m
 
 
 @HYP
-@given(st.integers(0, 2 ** 31 - 1), st.integers(0, 120), st.floats(0.001, 0.3))
+@given(st.integers(0, 2 ** 31 - 1), st.integers(1, 120), st.floats(0.001, 0.3))
 def test_handle_and_grasps_on_random_clouds(seed, n, spread):
     rng = np.random.default_rng(seed)
     pts = rng.normal([0, 0, 0.5], spread, (n, 3))
-    if n and rng.random() < 0.3:
-        pts[rng.integers(n)] = np.nan
     surf = rng.normal([0.05, 0, 0.5], spread, (rng.integers(0, 100), 3))
-    acc = HandleAccumulator()
-    est = acc.add(pts, surf)
-    if est.seen:
-        assert np.all(np.isfinite(est.centroid_m)) and est.orientation in ("horizontal", "vertical", "knob")
-        assert abs(np.linalg.norm(est.axis) - 1) < 1e-9
-    for g in sample_antipodal_grasps(acc.points, est, acc.surface_points):
-        assert CFG.grasp.min_width_m <= g.width_m <= CFG.grasp.max_width_m + 1e-9
-        assert np.allclose(g.rotation.T @ g.rotation, np.eye(3), atol=1e-6)
-        assert 0 <= g.score <= 1 and g.kind in ("vertical", "horizontal")
-
-
-def test_numpy_normals_match_open3d():
-    rng = np.random.default_rng(4)
-    p, n_true = _cylinder(rng, [0, 0, 0], [0, 1, 0], 0.01, 0.2, 2000)
-    a = estimate_normals(p, 0.012, 16)
-    b = estimate_normals_numpy(p, 0.012, 16)
-    assert np.median(np.abs(np.sum(a * b, axis=1))) > 0.99
-    assert np.median(np.abs(np.sum(a * n_true, axis=1))) > 0.95
+    est = _estimate(pts, surf)
+    assert np.all(np.isfinite(est.centroid)) and est.front_x_m <= est.face_x_m
+    assert est.extent_y_m >= 0 and est.extent_z_m >= 0
+    grasps = _grasps(est, pts)
+    assert len(grasps) <= CAB.grasp.max_candidates
+    for g in grasps:
+        assert np.all(np.isfinite(g.position)) and abs(np.linalg.norm(g.closing_axis) - 1) < 1e-9
+        assert np.allclose(g.approach_axis, [1, 0, 0])
+        # behind the seen front of the part it closes on, kept off the face unless the part is deeper
+        upper = max(est.face_x_m - CAB.grasp.face_clearance_m, pts[:, 0].max())
+        assert pts[:, 0].min() - 1e-9 <= g.position[0] <= upper + 1e-9
+    assert all(a.score <= b.score for a, b in zip(grasps, grasps[1:]))
 
 
 # --------------------------------------------------------------------------------------------
-# Planes and open detection
+# Planes and the opening (drawer front, door hinge and angle)
 # --------------------------------------------------------------------------------------------
 def _panel(rng, angle, hinge=np.array([-0.02, 0.4, 0.0]), width=0.5, n=2000):
-    """A door's front face (x = 0 when closed, hinge on the left = +y) turned by ``angle``."""
+    """A door's front face (x = -0.04 when closed, hinge on the left = +y) turned by ``angle``."""
     s = rng.uniform(0, width, n)  # distance from the hinge along the door
     z = rng.uniform(0.3, 0.9, n)
     free_dir = np.array([-np.sin(angle), -np.cos(angle), 0.0])  # closed: towards -y
@@ -354,44 +376,41 @@ def test_fit_plane_with_outliers_and_constraints():
     assert not fit_plane(np.zeros((2, 3)), 0.005, 10).seen
 
 
-def test_drawer_displacement_on_synthetic_front():
+def test_drawer_opening_on_a_synthetic_front():
     rng = np.random.default_rng(6)
     front = np.column_stack([np.zeros(1500), rng.uniform(-0.3, 0.3, 1500), rng.uniform(0.3, 0.5, 1500)])
-    handle = np.array([[-0.05, 0, 0.4], [-0.05, 0.01, 0.4], [-0.05, 0.02, 0.4]])
-    ref = capture_front(front, handle)
-    assert ref.seen and np.allclose(ref.plane.normal, [-1, 0, 0], atol=1e-6)
+    closed_x = O.front_x(front)
+    assert closed_x == pytest.approx(0.0)
     for d in (0.0, 0.05, 0.2):
-        moved = front - [d, 0, 0]
-        side = np.column_stack([rng.uniform(-d, 0, 300) + 0.0, np.full(300, 0.3), rng.uniform(0.3, 0.45, 300)])
-        out = drawer_opening(ref, np.concatenate([moved, side + [-0.0, 0, 0]]))
-        assert out.seen and abs(out.displacement_m - d) < 0.002
+        # an opened drawer also shows its sides, behind its front: they must not move the front
+        side = np.column_stack([rng.uniform(-d, 0, 300), np.full(300, 0.3), rng.uniform(0.3, 0.45, 300)])
+        now = O.front_x(np.concatenate([front - [d, 0, 0], side]))
+        assert abs(closed_x - now - d) < 0.002
 
 
 def test_door_angle_hinge_side_and_hinge_line():
     rng = np.random.default_rng(7)
-    closed, n0 = _panel(rng, 0.0)
-    handle = closed[np.argsort(closed[:, 1])[:5]] + [-0.04, 0, 0]  # near the free edge (-y)
-    tracker = OpeningTracker("door")
-    assert tracker.start(closed, handle)
-    assert tracker.reference.hinge_direction @ [0, 1, 0] > 0.99
+    closed, _ = _panel(rng, 0.0)
+    handle_centroid = np.array([-0.08, -0.05, 0.6])  # near the free edge (-y)
+    hinge = O.estimate_hinge(closed, handle_centroid, -0.04, 0.02)
+    assert hinge.open_sign == -1.0  # a left hinge (+y): the door turns about -z
+    assert hinge.x_m == pytest.approx(-0.02) and hinge.y_m == pytest.approx(0.4, abs=0.005)
+    assert hinge.width_m == pytest.approx(0.5, abs=0.01)
+    min_radius = 0.25 * hinge.width_m
+    closed_dir = O.panel_direction(closed, hinge, min_radius)
     for angle in (0.0, 0.3, 1.0, 1.8):
         pts, _ = _panel(rng, angle)
-        out = tracker.update(pts)  # no handle points: the tracker's history orients the plane
-        assert out.seen and abs(out.angle_rad - angle) < np.radians(1), (angle, out.angle_rad)
-        assert out.hinge_side == "left"
-        if angle > 0.1:
-            assert np.linalg.norm(out.hinge_point_m[:2] - [-0.02, 0.4]) < 0.01
+        assert O.door_angle(pts, hinge, closed_dir, min_radius) == pytest.approx(angle, abs=np.radians(1))
+        turned = O.rotate_about_hinge(closed, hinge, angle)  # the closed panel carried by the door
+        assert O.door_angle(turned, hinge, closed_dir, min_radius) == pytest.approx(angle, abs=np.radians(1))
 
 
-def test_opening_with_too_few_points_is_not_seen():
-    assert not capture_front(np.zeros((3, 3))).seen
-    assert not capture_front(np.random.rand(100, 3) * [0, 1, 1]).seen  # no handle, no viewpoint
-    ref = capture_front(np.random.rand(100, 3) * [0, 1, 1], viewpoint_m=[-1, 0.5, 1])
-    assert ref.seen
-    assert not drawer_opening(ref, np.zeros((0, 3))).seen
-    assert not door_opening(ref, [[np.nan, 0, 0]] * 50).seen
-    with pytest.raises(ValueError):
-        OpeningTracker("window")
+def test_opening_with_too_few_points_is_unknown():
+    hinge = O.Hinge(0.0, 0.4, -1.0, 0.5)
+    assert O.front_x(np.zeros((4, 3))) is None
+    assert O.estimate_hinge(np.zeros((9, 3)), np.zeros(3), 0.0, 0.02) is None
+    assert O.panel_direction(np.zeros((4, 3)), hinge, 0.1) is None
+    assert O.door_angle(np.array([[0.0, 0.4, 0.5]] * 20), hinge, 0.0, 0.1) is None  # all at the hinge
 
 
 @HYP
@@ -399,14 +418,15 @@ def test_opening_with_too_few_points_is_not_seen():
 def test_opening_on_random_clouds(seed, n):
     rng = np.random.default_rng(seed)
     pts = rng.normal(0, rng.uniform(0.001, 1), (n, 3))
-    handle = rng.normal(0, 0.1, (rng.integers(0, 10), 3))
-    for kind in ("drawer", "door"):
-        tr = OpeningTracker(kind)
-        tr.start(pts, handle)
-        out = tr.update(pts[::-1], handle)
-        if out.seen:
-            value = out.displacement_m if kind == "drawer" else out.angle_rad
-            assert np.isfinite(value)
+    x = O.front_x(pts)
+    assert x is None or np.isfinite(x)
+    hinge = O.estimate_hinge(pts, rng.normal(0, 0.1, 3), 0.0, 0.02)
+    if hinge is not None:
+        assert hinge.open_sign in (-1.0, 1.0) and hinge.width_m >= 0
+        closed = O.panel_direction(pts, hinge, 0.25 * hinge.width_m)
+        if closed is not None:
+            angle = O.door_angle(pts[::-1], hinge, closed, 0.25 * hinge.width_m)
+            assert angle is not None and -np.pi <= angle <= np.pi
 
 
 # --------------------------------------------------------------------------------------------

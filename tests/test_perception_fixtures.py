@@ -1,7 +1,10 @@
 """Perception accuracy on recorded TEST-split observations against the simulator's ground truth.
 
-No simulator: the fixtures in tests/data were recorded with ``az-manipulator record``
-(az_manipulator/recording.py). Each test prints what it measured (``pytest -s``)."""
+The cabinet handle, grasps and opening are measured on the cabinet policies' own perception
+(:mod:`az_manipulator.policies.cabinet.perception`, ``.opening``, merged by ``CabinetEpisode``
+as at run time). No simulator: the fixtures in tests/data were recorded with
+``az-manipulator record`` (az_manipulator/recording.py). Each test prints what it measured
+(``pytest -s``)."""
 from functools import lru_cache
 
 import numpy as np
@@ -9,10 +12,13 @@ import pytest
 from scipy.spatial import cKDTree
 
 from az_manipulator.obs_format import agent_layout
-from az_manipulator.perception import (HandleAccumulator, OpeningTracker, bucket_points, chair_points,
-                                       estimate_chair_frame, estimate_rim, sample_antipodal_grasps,
-                                       split_observation)
+from az_manipulator.perception import bucket_points, chair_points, estimate_chair_frame, estimate_rim, split_observation
 from az_manipulator.perception.fixtures import DATA_DIR, fixture_paths, load_fixture
+from az_manipulator.policies.cabinet import opening as O
+from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
+from az_manipulator.policies.cabinet.episode import CabinetEpisode
+from az_manipulator.policies.cabinet.perception import estimate_handle, target_points
+from az_manipulator.policies.cabinet.policy import HANDLE, LINK
 
 CABINET_TASKS = ("OpenCabinetDrawer", "OpenCabinetDoor")
 MAX_FIXTURE_MB = 30.0
@@ -26,22 +32,27 @@ def fixtures(task: str, split: str = "test"):
     return tuple(load_fixture(p) for p in paths)
 
 
-def _link_and_handle(cloud):
-    h = cloud.mask("handle")
-    return cloud.xyz[cloud.mask("target_link") & ~h], cloud.xyz[h]
+def _handle_and_link(frame):
+    return target_points(frame.obs["pointcloud"], HANDLE, LINK)
+
+
+@lru_cache(maxsize=None)
+def cabinet_config(task: str) -> CabinetPolicyConfig:
+    return CabinetPolicyConfig.load(task, "default")
+
+
+def merged_episode(fx) -> CabinetEpisode:
+    """The policy's episode state after the fixture's approach frames."""
+    episode = CabinetEpisode(cabinet_config(fx.task), "drawer" if fx.task == "OpenCabinetDrawer" else "door")
+    for fr in fx.frames_of("approach"):
+        episode.update(*_handle_and_link(fr))
+    return episode
 
 
 @lru_cache(maxsize=None)
 def handle_results(task: str):
-    """Per fixture: (fixture, accumulator after all approach frames, grasps)."""
-    out = []
-    for fx in fixtures(task):
-        acc = HandleAccumulator()
-        for fr in fx.frames_of("approach"):
-            acc.add_observation(split_observation(fr.obs, task))
-        grasps = sample_antipodal_grasps(acc.points, acc.estimate, acc.surface_points)
-        out.append((fx, acc, grasps))
-    return tuple(out)
+    """Per fixture: (fixture, the policy's episode state after all approach frames)."""
+    return tuple((fx, merged_episode(fx)) for fx in fixtures(task))
 
 
 def test_fixtures_are_small_and_complete():
@@ -62,80 +73,92 @@ def test_fixtures_are_small_and_complete():
 
 
 @pytest.mark.parametrize("task", CABINET_TASKS)
-def test_handle_centroid_median_error_within_1cm(task):
-    errors = []
-    for fx, acc, _ in handle_results(task):
-        est = acc.estimate
-        assert est.seen, fx.path.name
-        errors.append(np.linalg.norm(est.centroid_m - fx.frames[0].truth["handle_centroid"]))
-    errors = np.array(errors)
-    print(f"\n{task}: handle centroid error median {np.median(errors) * 100:.2f} cm, "
-          f"max {errors.max() * 100:.2f} cm over {len(errors)} fixtures")
-    assert np.median(errors) <= 0.01
+def test_handle_centroid_in_the_front_plane_within_5mm(task):
+    """The estimate is the middle of the seen part in the front plane (y, z) and its seen front in
+    depth: the camera sees a bar's front half, so the true middle lies up to a radius deeper (the
+    grasp's depth comes from the seen front and width instead)."""
+    in_plane, full = [], []
+    for fx, episode in handle_results(task):
+        est = episode.handle
+        assert est is not None and est.ready, fx.path.name
+        d = est.centroid - fx.frames[0].truth["handle_centroid"]
+        in_plane.append(np.linalg.norm(d[1:]))
+        full.append(np.linalg.norm(d))
+    in_plane, full = np.array(in_plane), np.array(full)
+    print(f"\n{task}: handle centroid error in the front plane median {np.median(in_plane) * 1000:.1f} mm, "
+          f"max {in_plane.max() * 1000:.1f} mm; 3-D median {np.median(full) * 100:.2f} cm, max "
+          f"{full.max() * 100:.2f} cm over {len(full)} fixtures")
+    assert np.median(in_plane) <= 0.005 and in_plane.max() <= 0.01
+    assert np.median(full) <= 0.015 and full.max() <= 0.02
 
 
-def test_handle_orientation_class_matches_the_handle_style():
+def test_handle_shape_matches_the_handle_style():
     expected = {("OpenCabinetDrawer", "horizontal_bar"): "horizontal", ("OpenCabinetDrawer", "edge_pull"): "horizontal",
                 ("OpenCabinetDoor", "vertical_bar"): "vertical", ("OpenCabinetDoor", "edge_pull"): "vertical",
                 ("OpenCabinetDrawer", "vertical_bar"): "vertical", ("OpenCabinetDoor", "horizontal_bar"): "horizontal"}
     right, total = 0, 0
     for task in CABINET_TASKS:
-        for fx, acc, _ in handle_results(task):
+        for fx, episode in handle_results(task):
             style = fx.meta["handle_style"]
             want = "knob" if style == "knob" else expected[(task, style)]
-            right += acc.estimate.orientation == want
+            right += episode.handle.shape(cabinet_config(task).handle.round_ratio) == want
             total += 1
-    print(f"\norientation class right for {right}/{total}")
+    print(f"\nhandle shape right for {right}/{total}")
     assert right >= 0.9 * total
 
 
 def test_top3_grasp_within_2cm_of_the_handle_for_95_percent():
     good, total, best_d = 0, 0, []
     for task in CABINET_TASKS:
-        for fx, acc, grasps in handle_results(task):
+        for fx, episode in handle_results(task):
             truth = fx.frames_of("approach")[-1].truth
             surface = cKDTree(truth["handle_surface"])
-            d = [surface.query(g.position_m)[0] for g in grasps[:3]]
-            into_front = [float(g.approach @ -truth["front_normal"]) > np.cos(np.radians(10)) for g in grasps[:3]]
+            top = episode.grasps[:3]
+            d = [surface.query(g.position)[0] for g in top]
+            into_front = [float(g.approach_axis @ -truth["front_normal"]) > np.cos(np.radians(10)) for g in top]
             ok = any(di <= 0.02 and f for di, f in zip(d, into_front))
             good += ok
             total += 1
             best_d.append(min(d) if d else np.inf)
-    print(f"\ntop-3 grasp within 2 cm of the handle: {good}/{total}; median best distance "
+    print(f"\ntop-3 grasp (TCP) within 2 cm of the handle: {good}/{total}; median best distance "
           f"{np.median(best_d) * 100:.2f} cm")
     assert good >= 0.95 * total
 
 
-def test_drawer_displacement_within_1cm():
+def test_drawer_opening_within_1cm():
     errors = []
     for fx in fixtures("OpenCabinetDrawer"):
-        tracker = OpeningTracker("drawer")
-        assert tracker.start(*_link_and_handle(split_observation(fx.frames[0].obs, fx.task))), fx.path.name
+        closed_x = O.front_x(_handle_and_link(fx.frames[0])[1])
+        assert closed_x is not None, fx.path.name
         for fr in fx.frames_of("open"):
-            link, _ = _link_and_handle(split_observation(fr.obs, fx.task))
-            out = tracker.update(link)
-            assert out.seen, (fx.path.name, fr.step)
-            errors.append(abs(out.displacement_m - float(fr.truth["joint_offset"])))
+            now = O.front_x(_handle_and_link(fr)[1])
+            assert now is not None, (fx.path.name, fr.step)
+            errors.append(abs(closed_x - now - float(fr.truth["joint_offset"])))
     errors = np.array(errors)
-    print(f"\ndrawer displacement error median {np.median(errors) * 1000:.1f} mm, max {errors.max() * 1000:.1f} mm "
+    print(f"\ndrawer opening error median {np.median(errors) * 1000:.1f} mm, max {errors.max() * 1000:.1f} mm "
           f"over {len(errors)} frames")
     assert errors.max() <= 0.01
 
 
 def test_door_angle_within_5_degrees_and_hinge_found():
     angle_err, hinge_err, sides = [], [], []
+    thickness = cabinet_config("OpenCabinetDoor").door.panel_thickness_m
     for fx in fixtures("OpenCabinetDoor"):
-        tracker = OpeningTracker("door")
-        assert tracker.start(*_link_and_handle(split_observation(fx.frames[0].obs, fx.task))), fx.path.name
+        handle, link = _handle_and_link(fx.frames[0])
+        est = estimate_handle(handle, link, 1, cabinet_config("OpenCabinetDoor").handle)
+        assert est is not None, fx.path.name
+        hinge = O.estimate_hinge(link, est.centroid, est.face_x_m, thickness)
+        assert hinge is not None, fx.path.name
+        min_radius = 0.25 * hinge.width_m  # as CabinetEpisode measures it
+        closed = O.panel_direction(link, hinge, min_radius)
+        sides.append((hinge.open_sign < 0) == (fx.meta["hinge_side"] == "left"))  # a left (+y) hinge turns about -z
         for fr in fx.frames_of("open"):
-            link, handle = _link_and_handle(split_observation(fr.obs, fx.task))
-            out = tracker.update(link, handle)
-            assert out.seen, (fx.path.name, fr.step)
-            angle_err.append(abs(out.angle_rad - float(fr.truth["joint_offset"])))
-            sides.append(out.hinge_side == fx.meta["hinge_side"])
-            # distance of the estimated hinge point from the true hinge line, horizontally
+            angle = O.door_angle(_handle_and_link(fr)[1], hinge, closed, min_radius)
+            assert angle is not None, (fx.path.name, fr.step)
+            angle_err.append(abs(angle - float(fr.truth["joint_offset"])))
+            # distance of the estimated hinge line from the true one, horizontally
             axis, point = fr.truth["hinge_axis"], fr.truth["hinge_point"]
-            rel = out.hinge_point_m - point
+            rel = np.array([hinge.x_m, hinge.y_m, point[2]]) - point
             hinge_err.append(np.linalg.norm(rel - (rel @ axis) * axis))
     angle_err = np.degrees(angle_err)
     print(f"\ndoor angle error median {np.median(angle_err):.2f} deg, max {angle_err.max():.2f} deg; hinge side "
@@ -186,11 +209,9 @@ def test_chair_centre_error_at_least_twice_smaller_than_the_plain_mean():
 @pytest.mark.parametrize("task", CABINET_TASKS)
 def test_train_split_fixtures_give_handle_estimates(task):
     for fx in fixtures(task, "train"):
-        acc = HandleAccumulator()
-        for fr in fx.frames_of("approach"):
-            acc.add_observation(split_observation(fr.obs, task))
-        assert acc.estimate.seen
-        assert np.linalg.norm(acc.estimate.centroid_m - fx.frames[0].truth["handle_centroid"]) < 0.02
+        episode = merged_episode(fx)
+        assert episode.handle is not None and episode.handle.ready and episode.grasps
+        assert np.linalg.norm(episode.handle.centroid - fx.frames[0].truth["handle_centroid"]) < 0.02
 
 
 def test_recorded_truth_lines_up_with_the_rendered_handle():

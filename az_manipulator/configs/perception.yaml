@@ -1,54 +1,8 @@
 # Perception parameters (az_manipulator/perception/). Units in the names: _m metres, _deg degrees.
+# The cabinet handle, its grasps and the opening are the cabinet policies' (configs/OpenCabinet*/).
 cloud:
   ground_z_m: 0.01             # points at or below this height are floor
   max_abs_coord_m: 100.0       # anything farther from the origin is a rendering artefact
-
-handle:
-  # The paper: merge handle points over steps until at least 50 points or 10 steps,
-  # whichever comes first, before the centroid is trusted (early frames are sparse).
-  ready_min_points: 50
-  ready_min_steps: 10
-  min_points: 5                # fewer points than this: "not seen"
-  voxel_m: 0.003               # merged points are voxelised so re-seen surfaces do not weigh more
-  max_points: 5000             # oldest points are dropped beyond this many merged points
-  extent_percentile: 2.0       # extents are robust ranges between this and 100 minus it
-  knob_max_length_m: 0.045     # in-plane long extent below this: a knob
-  bar_min_elongation: 1.8      # long / short in-plane extent at least this: a bar
-  vertical_min_cos: 0.7071     # |axis . z| at least this: a vertical bar (45 deg)
-  front_fit_radius_m: 0.25     # target-link points this close to the handle fit the front plane
-  front_inlier_m: 0.004        # RANSAC inlier distance of that plane
-  front_iterations: 150
-
-grasp:
-  gripper_max_opening_m: 0.08  # Panda
-  width_margin_m: 0.01         # a pair must be this much narrower than the opening
-  min_width_m: 0.004
-  friction_cone_deg: 25.0      # each contact normal within this of the closing line
-  axis_snap_deg: 25.0          # closing axis within this of vertical or horizontal, else rejected
-  normal_radius_m: 0.012       # open3d normal estimation: hybrid radius / neighbour search
-  normal_max_nn: 16
-  mirror_completion: true      # add the unseen back of the handle by its symmetry about its axis
-  max_seed_points: 400         # contacts tried as the first finger (random subset)
-  finger_depth_m: 0.012        # fingertips reach this far past the grasp point along the approach
-  min_clearance_m: 0.004       # fingertips closer than this to the door/drawer surface: rejected
-  clearance_ref_m: 0.02        # clearance at which the clearance term saturates
-  centroid_scale_m: 0.03       # distance to the handle centroid where its term falls to 1/e
-  centroid_weight: 0.7
-  clearance_weight: 0.3
-  dedup_m: 0.005               # grasps closer than this (same closing axis) are one
-  max_grasps: 20
-  seed: 0
-
-opening:
-  min_points: 30               # target-link points needed to measure anything
-  slab_m: 0.006                # drawer: thickness of the slab holding the front face
-  slab_min_fraction: 0.15      # ... that slab must hold this share of the points
-  ransac_iterations: 300
-  ransac_inlier_m: 0.004
-  plane_max_tilt_deg: 20.0     # door: plane normal within this of horizontal
-  door_thickness_m: 0.02       # hinge axis lies this far behind the door's front face
-  min_angle_for_hinge_deg: 4.0 # below this the two planes are too close to intersect
-  seed: 0
 
 rim:
   min_points: 40               # object points needed

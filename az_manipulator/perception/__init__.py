@@ -2,9 +2,9 @@
 
 Never imports the simulator: everything here works on the plain-numpy observation
 (``obs["agent"]``, ``obs["pointcloud"]``), so it runs on recorded fixtures and on a real robot
-alike. Pure functions return small frozen dataclasses; the two with memory are explicit
-accumulator objects (:class:`HandleAccumulator`, :class:`OpeningTracker`). Parameters:
-``configs/perception.yaml`` (:class:`PerceptionConfig`).
+alike. Pure functions return small frozen dataclasses. Parameters: ``configs/perception.yaml``
+(:class:`PerceptionConfig`). The cabinet handle, its grasps and the door / drawer opening are
+the cabinet package's (:mod:`az_manipulator.policies.cabinet.perception`, ``.opening``).
 
 "Not seen" is a result, not an error: every estimate has ``seen`` (False when masks are empty,
 points too few or invalid). A malformed observation raises
@@ -15,19 +15,12 @@ from .bucket import RimEstimate, bucket_points, estimate_rim
 from .chair import ChairFrame, chair_points, estimate_chair_frame
 from .cloud import SegmentedCloud, above_ground, remove_robot, split_observation, valid_points, voxel_downsample
 from .config import PerceptionConfig, default_config
-from .grasps import Grasp, sample_antipodal_grasps
-from .handle import HandleAccumulator, HandleEstimate, estimate_handle
-from .opening import DoorOpening, DrawerOpening, FrontReference, OpeningTracker, capture_front, door_opening, drawer_opening
 from .planes import Plane, fit_plane
 
 __all__ = [
     "ObservationError", "PerceptionConfig", "default_config",
     "SegmentedCloud", "split_observation", "valid_points", "above_ground", "remove_robot", "voxel_downsample",
-    "HandleAccumulator", "HandleEstimate", "estimate_handle",
-    "Grasp", "sample_antipodal_grasps",
     "Plane", "fit_plane",
-    "FrontReference", "DrawerOpening", "DoorOpening", "OpeningTracker", "capture_front", "drawer_opening",
-    "door_opening",
     "RimEstimate", "estimate_rim", "bucket_points",
     "ChairFrame", "estimate_chair_frame", "chair_points",
 ]

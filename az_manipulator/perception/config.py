@@ -14,61 +14,6 @@ class CloudConfig:
 
 
 @dataclass(frozen=True)
-class HandleConfig:
-    ready_min_points: int
-    ready_min_steps: int
-    min_points: int
-    voxel_m: float
-    max_points: int
-    extent_percentile: float
-    knob_max_length_m: float
-    bar_min_elongation: float
-    vertical_min_cos: float
-    front_fit_radius_m: float
-    front_inlier_m: float
-    front_iterations: int
-
-
-@dataclass(frozen=True)
-class GraspConfig:
-    gripper_max_opening_m: float
-    width_margin_m: float
-    min_width_m: float
-    friction_cone_deg: float
-    axis_snap_deg: float
-    normal_radius_m: float
-    normal_max_nn: int
-    mirror_completion: bool
-    max_seed_points: int
-    finger_depth_m: float
-    min_clearance_m: float
-    clearance_ref_m: float
-    centroid_scale_m: float
-    centroid_weight: float
-    clearance_weight: float
-    dedup_m: float
-    max_grasps: int
-    seed: int
-
-    @property
-    def max_width_m(self) -> float:
-        return self.gripper_max_opening_m - self.width_margin_m
-
-
-@dataclass(frozen=True)
-class OpeningConfig:
-    min_points: int
-    slab_m: float
-    slab_min_fraction: float
-    ransac_iterations: int
-    ransac_inlier_m: float
-    plane_max_tilt_deg: float
-    door_thickness_m: float
-    min_angle_for_hinge_deg: float
-    seed: int
-
-
-@dataclass(frozen=True)
 class RimConfig:
     min_points: int
     slice_m: float
@@ -98,9 +43,6 @@ class ChairConfig:
 @dataclass(frozen=True)
 class PerceptionConfig:
     cloud: CloudConfig
-    handle: HandleConfig
-    grasp: GraspConfig
-    opening: OpeningConfig
     rim: RimConfig
     chair: ChairConfig
 

@@ -1,8 +1,8 @@
 """``az-manipulator render``: the paper's explanatory figures, from recorded fixtures or a live
 episode. Each writes one PNG.
 
-    az-manipulator render handles  [--fixture F] --out handles.png   accumulated handle points by step
-    az-manipulator render grasps   [--fixture F] --out grasps.png    antipodal grasp candidates
+    az-manipulator render handles  [--fixture F] --out handles.png   handle points merged over steps
+    az-manipulator render grasps   [--fixture F] --out grasps.png    the policy's grasp candidates
     az-manipulator render chair    [--fixture F] --out chair.png     backrest PCA, centre, mean, truth
     az-manipulator render rim      [--fixture F] --out rim.png       bucket rim slice
     az-manipulator render keyframes --env ENV [--level L] [--objects SOURCE [--model ID]] --out strip.png
@@ -26,9 +26,11 @@ from ..perception.bucket import bucket_points, estimate_rim  # noqa: E402
 from ..perception.chair import chair_points, estimate_chair_frame  # noqa: E402
 from ..perception.cloud import split_observation  # noqa: E402
 from ..perception.fixtures import fixture_paths, load_fixture  # noqa: E402
-from ..perception.grasps import sample_antipodal_grasps  # noqa: E402
-from ..perception.handle import HandleAccumulator  # noqa: E402
 from ..evaluation.cli import camera_size_arg, positive_scale_arg  # noqa: E402
+from ..policies.cabinet.config import CabinetPolicyConfig  # noqa: E402
+from ..policies.cabinet.episode import CabinetEpisode  # noqa: E402
+from ..policies.cabinet.perception import target_points  # noqa: E402
+from ..policies.cabinet.policy import HANDLE, LINK  # noqa: E402
 from ..sim.objects.partnet import ModelError  # noqa: E402
 from ..sim.objects.sources import ObjectSourceError, check_object_source  # noqa: E402
 
@@ -45,13 +47,16 @@ def _fixture(path, task: str):
     return load_fixture(paths[0])
 
 
-def _accumulate(fx) -> tuple[HandleAccumulator, list[np.ndarray]]:
-    acc, per_step = HandleAccumulator(), []
+def _accumulate(fx, variant: str = "default") -> tuple[CabinetEpisode, list[np.ndarray]]:
+    """The cabinet policy's own perception over the fixture's approach frames: its episode
+    state (merged handle, estimate, grasp candidates) and the handle points of each step."""
+    cfg = CabinetPolicyConfig.load(fx.task, variant)
+    episode, per_step = CabinetEpisode(cfg, "drawer" if fx.task == "OpenCabinetDrawer" else "door"), []
     for frame in fx.frames_of("approach"):
-        cloud = split_observation(frame.obs, fx.task)
-        per_step.append(cloud.points("handle"))
-        acc.add_observation(cloud)
-    return acc, per_step
+        handle, link = target_points(frame.obs["pointcloud"], HANDLE, LINK)
+        per_step.append(handle)
+        episode.update(handle, link)
+    return episode, per_step
 
 
 def _front_view(ax, pts, **kw):
@@ -60,43 +65,45 @@ def _front_view(ax, pts, **kw):
 
 
 def handles(fx, out: Path) -> Path:
-    acc, per_step = _accumulate(fx)
-    est = acc.estimate
+    episode, per_step = _accumulate(fx)
+    est = episode.handle
     fig, ax = plt.subplots(figsize=(6, 4.2))
     cmap = plt.get_cmap("viridis")
     for k, pts in enumerate(per_step):
         if len(pts):
             _front_view(ax, pts, s=6, color=cmap(k / max(1, len(per_step) - 1)), label=f"step {k}: {len(pts)} pts")
     truth = fx.frames_of("approach")[-1].truth["handle_centroid"]
-    if est.seen:
-        ax.scatter(est.centroid_m[1], est.centroid_m[2], marker="x", s=120, c="red", label="estimated centroid")
+    if est is not None:
+        ax.scatter(est.centroid[1], est.centroid[2], marker="x", s=120, c="red", label="estimated centroid")
     ax.scatter(truth[1], truth[2], marker="+", s=160, c="black", label="true centroid")
     ax.set_xlabel("y (m)")
     ax.set_ylabel("z (m)")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title(f"{fx.meta['model_id']}: handle points merged over steps ({est.orientation})", fontsize=9)
+    shape = est.shape(episode.cfg.handle.round_ratio) if est is not None else "not seen"
+    ax.set_title(f"{fx.meta['model_id']}: handle points merged over steps ({shape})", fontsize=9)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     return _save(fig, out)
 
 
 def grasps(fx, out: Path) -> Path:
-    acc, _ = _accumulate(fx)
-    cands = sample_antipodal_grasps(acc.points, acc.estimate, acc.surface_points)
+    episode, _ = _accumulate(fx)
+    cands = episode.grasps
+    span = episode.cfg.grasp.max_opening_m  # drawn: the fingers' widest span along the closing axis
     fig, ax = plt.subplots(figsize=(6, 4.2))
-    surf = acc.surface_points
+    surf = episode.face_points.points
     if len(surf):
         _front_view(ax, surf[:: max(1, len(surf) // 3000)], s=1, c="0.8", label="door/drawer")
-    _front_view(ax, acc.points, s=5, c="tab:blue", label="handle")
-    for i, g in enumerate(cands[:10]):
-        half = g.closing * g.width_m / 2
-        a, b = g.position_m - half, g.position_m + half
+    _front_view(ax, episode.handle_points.points, s=5, c="tab:blue", label="handle")
+    for i, g in enumerate(cands):
+        half = g.closing_axis * span / 2
+        a, b = g.position - half, g.position + half
         ax.plot([a[1], b[1]], [a[2], b[2]], "-", color="tab:red" if i < 3 else "tab:orange",
-                lw=2.5 if i < 3 else 1, label="top-3 grasps (finger contacts)" if i == 0 else None)
-        ax.scatter(g.position_m[1], g.position_m[2], s=12, c="k")
+                lw=2.5 if i < 3 else 1, label="top-3 grasps (closing direction)" if i == 0 else None)
+        ax.scatter(g.position[1], g.position[2], s=12, c="k")
     ax.set_aspect("equal")
     ax.set_xlabel("y (m)")
     ax.set_ylabel("z (m)")
-    ax.set_title(f"{fx.meta['model_id']}: {len(cands)} antipodal grasp candidates")
+    ax.set_title(f"{fx.meta['model_id']}: {len(cands)} grasp candidates ({episode.cfg.grasp.style})")
     ax.legend(fontsize=7)
     return _save(fig, out)
 
