@@ -37,7 +37,7 @@ class GraspChoice:
 class PushPlan:
     """A push round a door's free edge: where to go, frozen when the move round the edge starts,
     and the carrot of the Cartesian steps (shared by going round and reaching behind)."""
-    geometry: "object"  # the door's push geometry (opening_behaviours.PushGeometry)
+    geometry: O.PushGeometry  # where behind the door's free edge the hand goes
     theta0_rad: float  # the door's angle when the move started
     R_WG: np.ndarray  # the hand's orientation for the move
     waypoints: list  # closed-door-frame points round the edge

@@ -1,7 +1,8 @@
 """How far the target has opened, from its points in the challenge cloud: a drawer's front
 (its travel is along -x), a door's hinge line and the panel's turn about it. The door is seen on
 its closed front once (hinge, closed direction); every step after measures its angle from the
-panel's principal axis.
+panel's principal axis. :class:`PushGeometry`: where behind an ajar door's free edge the hand
+goes to push it.
 
 Pure numpy, world frame (``p_W``), metres and radians.
 """
@@ -11,7 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from az_manipulator.planar import turn_between, yaw_of
+from az_manipulator.planar import rot_z, turn_between, yaw_of
+from az_manipulator.policies.cabinet.config import DoorParams
+from az_manipulator.policies.cabinet.perception import grasp_rotation
+
+TANGENT_EPS_RAD = 1e-3  # step of the numerical tangent of a door arc
 
 
 def front_x(link_pts: np.ndarray) -> float | None:
@@ -81,3 +86,32 @@ def door_angle(link_pts: np.ndarray, hinge: Hinge, closed_direction: float, min_
     if now is None:
         return None
     return float(hinge.open_sign * turn_between(closed_direction, now))
+
+
+class PushGeometry:
+    """Points behind the door's free edge, in the closed door's frame, turned to the door's angle."""
+
+    def __init__(self, h: Hinge, z: float, d: DoorParams):
+        """``z``: the height to push at (the handle's when closed); ``d``: the door's parameters."""
+        self.hinge, self.sign = h, h.open_sign  # the free edge lies at y = hinge + open_sign * width
+        free = lambda r: h.y_m + h.open_sign * r  # noqa: E731
+        front = h.x_m - d.panel_thickness_m
+        self.side = np.array([front - d.push_out_m, free(h.width_m + d.push_out_m), z])
+        self.out = np.array([h.x_m + d.push_offset_m, free(h.width_m + d.push_out_m), z])
+        self.contact = np.array([h.x_m + d.push_offset_m, free(h.width_m - d.push_inset_m), z])
+        # The hand points along the panel towards the hinge, its wide side upright (fits the gap).
+        inward = np.array([0.0, -h.open_sign, 0.0])
+        self.R_WG_closed = grasp_rotation(inward, np.array([0.0, 0.0, 1.0]), None)
+
+    def at(self, p: np.ndarray, angle: float) -> np.ndarray:
+        return rotate_about_hinge(p, self.hinge, angle)
+
+    def rotation(self, angle: float, R_WG_now: np.ndarray) -> np.ndarray:
+        R = rot_z(self.sign * angle) @ self.R_WG_closed
+        flipped = np.column_stack([-R[:, 0], -R[:, 1], R[:, 2]])  # the symmetric hand: nearer roll
+        return flipped if np.trace(R_WG_now.T @ flipped) > np.trace(R_WG_now.T @ R) else R
+
+    def tangent(self, angle: float) -> np.ndarray:
+        a, b = self.at(self.contact, angle), self.at(self.contact, angle + TANGENT_EPS_RAD)
+        t = (b - a)[:2]
+        return t / np.linalg.norm(t)

@@ -17,13 +17,9 @@ from az_manipulator.behavior.leaves import MotionCommand
 from az_manipulator.planar import rot_z, turn_between, yaw_of
 from az_manipulator.policies.cabinet.behaviours import (FINGER_WIDTH, IK_RESULT, CabinetBehaviour, CabinetMotion,
                                                         IkFailureStreak)
-from az_manipulator.policies.cabinet.config import DoorParams
-from az_manipulator.policies.cabinet.episode import CabinetEpisode, PushPlan
-from az_manipulator.policies.cabinet.opening import Hinge, rotate_about_hinge
-from az_manipulator.policies.cabinet.perception import grasp_rotation
+from az_manipulator.policies.cabinet.episode import PushPlan
+from az_manipulator.policies.cabinet.opening import Hinge, PushGeometry, rotate_about_hinge
 from az_manipulator.robot_geometry import BASE_XY
-
-TANGENT_EPS_RAD = 1e-3  # step of the numerical tangent of a door arc
 
 
 class OpeningMotion(CabinetMotion):
@@ -248,36 +244,6 @@ SWING_DOOR = {"arc": SwingDoorArc, "base": SwingDoorByBase}
 
 
 # ====================================================================== door, from behind its free edge
-class PushGeometry:
-    """Points behind the door's free edge, in the closed door's frame, turned to the door's angle."""
-
-    def __init__(self, episode: CabinetEpisode, d: DoorParams):
-        h = episode.hinge
-        self.hinge, self.sign = h, h.open_sign  # the free edge lies at y = hinge + open_sign * width
-        z = episode.handle_z
-        free = lambda r: h.y_m + h.open_sign * r  # noqa: E731
-        front = h.x_m - d.panel_thickness_m
-        self.side = np.array([front - d.push_out_m, free(h.width_m + d.push_out_m), z])
-        self.out = np.array([h.x_m + d.push_offset_m, free(h.width_m + d.push_out_m), z])
-        self.contact = np.array([h.x_m + d.push_offset_m, free(h.width_m - d.push_inset_m), z])
-        # The hand points along the panel towards the hinge, its wide side upright (fits the gap).
-        inward = np.array([0.0, -h.open_sign, 0.0])
-        self.R_WG_closed = grasp_rotation(inward, np.array([0.0, 0.0, 1.0]), None)
-
-    def at(self, p: np.ndarray, angle: float) -> np.ndarray:
-        return rotate_about_hinge(p, self.hinge, angle)
-
-    def rotation(self, angle: float, R_WG_now: np.ndarray) -> np.ndarray:
-        R = rot_z(self.sign * angle) @ self.R_WG_closed
-        flipped = np.column_stack([-R[:, 0], -R[:, 1], R[:, 2]])  # the symmetric hand: nearer roll
-        return flipped if np.trace(R_WG_now.T @ flipped) > np.trace(R_WG_now.T @ R) else R
-
-    def tangent(self, angle: float) -> np.ndarray:
-        a, b = self.at(self.contact, angle), self.at(self.contact, angle + TANGENT_EPS_RAD)
-        t = (b - a)[:2]
-        return t / np.linalg.norm(t)
-
-
 class GoRoundEdge(CabinetMotion):
     """Go round the free edge of the ajar door (beside it, then beyond it). Starts the push plan
     (:attr:`CabinetEpisode.push`) the next two behaviours follow."""
@@ -287,7 +253,7 @@ class GoRoundEdge(CabinetMotion):
 
     def start(self) -> None:
         e = self.episode
-        geo = PushGeometry(e, self.cfg.door)
+        geo = PushGeometry(e.hinge, e.handle_z, self.cfg.door)
         theta0 = e.progress or 0.0
         e.push = PushPlan(geo, theta0, geo.rotation(theta0, self.X_WG()[:3, :3]), [geo.side, geo.out])
 
