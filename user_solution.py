@@ -14,8 +14,8 @@ PLACEHOLDER = "az_manipulator.policies.baselines:PlaceholderZeroPolicy"
 TASK_POLICIES = {
     "OpenCabinetDrawer-v0": "az_manipulator.policies.open_cabinet:OpenCabinetDrawerPolicy",
     "OpenCabinetDoor-v0": "az_manipulator.policies.open_cabinet:OpenCabinetDoorPolicy",
-    "PushChair-v0": "az_manipulator.policies.push_chair:PushChairPolicy",
-    "MoveBucket-v0": "az_manipulator.policies.move_bucket:MoveBucketPolicy",
+    "PushChair-v0": "az_manipulator.policies.chair.policy:PushChairPolicy",
+    "MoveBucket-v0": "az_manipulator.policies.bucket.policy:MoveBucketPolicy",
 }
 
 

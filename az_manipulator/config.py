@@ -106,6 +106,7 @@ def from_dict(cls: type[T], data: dict[str, Any], where: str = "") -> T:
         raise ValueError(f"{where or cls.__name__}: missing keys {sorted(missing)}")
     kwargs = {}
     for key, value in data.items():
+        _check_literal(hints[key], value, f"{where}.{key}" if where else key)
         sub = _dataclass_in(hints[key])
         kwargs[key] = from_dict(sub, value, f"{where}.{key}" if where else key) if sub and isinstance(value, dict) \
             else value
@@ -118,6 +119,12 @@ def load_config(cls: type[T], name: str | Path, section: str | None = None) -> T
     if section is not None:
         data = data[section]
     return from_dict(cls, data, where=str(config_path(name)) + (f":{section}" if section else ""))
+
+
+def _check_literal(hint, value, where: str) -> None:
+    """A ``Literal[...]`` field (a variant's choice of behaviour) takes only the values it names."""
+    if typing.get_origin(hint) is typing.Literal and value not in typing.get_args(hint):
+        raise ValueError(f"{where}: {value!r} is not one of {list(typing.get_args(hint))}")
 
 
 def _dataclass_in(hint) -> type | None:

@@ -27,8 +27,8 @@ from az_manipulator.evaluation.levels import parse_levels
 
 POLICIES = {"OpenCabinetDrawer-v0": "az_manipulator.policies.open_cabinet:OpenCabinetDrawerPolicy",
             "OpenCabinetDoor-v0": "az_manipulator.policies.open_cabinet:OpenCabinetDoorPolicy",
-            "PushChair-v0": "az_manipulator.policies.push_chair:PushChairPolicy",
-            "MoveBucket-v0": "az_manipulator.policies.move_bucket:MoveBucketPolicy"}
+            "PushChair-v0": "az_manipulator.policies.chair.policy:PushChairPolicy",
+            "MoveBucket-v0": "az_manipulator.policies.bucket.policy:MoveBucketPolicy"}
 SCALAR_INFO = ("open_fraction", "target_qpos", "dist_to_target", "tilt")
 FLAG_INFO = ("chair_close_to_target", "chair_standing", "chair_static", "ball_in_bucket", "bucket_close_to_target",
              "bucket_standing", "bucket_static")

@@ -1,5 +1,10 @@
 """Perception (policy side): challenge point cloud -> task features.
 
+The dual-arm tasks' own estimators live in their task packages (the chair's backrest frame and
+seat in :mod:`az_manipulator.policies.chair.perception`, the bucket's rim in
+:mod:`az_manipulator.policies.bucket.perception`); the cut of the cloud to their object is
+:mod:`.objects`.
+
 Never imports the simulator: everything here works on the plain-numpy observation
 (``obs["agent"]``, ``obs["pointcloud"]``), so it runs on recorded fixtures and on a real robot
 alike. Pure functions return small frozen dataclasses; the two with memory are explicit
@@ -11,8 +16,6 @@ points too few or invalid). A malformed observation raises
 :class:`~az_manipulator.obs_format.ObservationError`.
 """
 from ..obs_format import ObservationError
-from .bucket import RimEstimate, bucket_points, estimate_rim
-from .chair import ChairFrame, chair_points, estimate_chair_frame
 from .cloud import SegmentedCloud, above_ground, remove_robot, split_observation, valid_points, voxel_downsample
 from .config import PerceptionConfig, default_config
 from .grasps import Grasp, sample_antipodal_grasps
@@ -28,6 +31,4 @@ __all__ = [
     "Plane", "fit_plane",
     "FrontReference", "DrawerOpening", "DoorOpening", "OpeningTracker", "capture_front", "drawer_opening",
     "door_opening",
-    "RimEstimate", "estimate_rim", "bucket_points",
-    "ChairFrame", "estimate_chair_frame", "chair_points",
 ]

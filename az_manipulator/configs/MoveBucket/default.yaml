@@ -1,4 +1,4 @@
-# MoveBucket policy, our best variant (az_manipulator/policies/move_bucket.py).
+# MoveBucket policy, our best variant (az_manipulator/policies/bucket/).
 # Every bucket is hugged: both hands horizontal, pointing at it from its two sides, pressed
 # against the wall just under the lip (a slipping bucket still hangs on the hands by its lip),
 # lifted by the height actuator, carried over the platform, set down, let go. Pinching a thin rim
@@ -22,7 +22,7 @@ belief:
   smoothing: 0.5
   gate_m: 0.1
 decision:
-  grasp_thin_rims: false
+  hold: hug_all                # every bucket is hugged (see above)
 hug:
   hold_distance_m: 0.58        # the body column stays clear of the platform's corners (0.42 m out)
   below_lip_m: 0.04

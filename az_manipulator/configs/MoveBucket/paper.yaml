@@ -5,7 +5,7 @@
 base: default
 variant: paper
 decision:
-  grasp_thin_rims: true       # thin rim -> grasp with both grippers, thick -> hug
+  hold: grasp_thin_rims       # thin rim -> grasp with both grippers, thick -> hug
 done:
   max_attempts: 1             # the paper has no re-grasp branch
 control:

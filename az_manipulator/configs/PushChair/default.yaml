@@ -1,4 +1,4 @@
-# PushChair policy, our best variant (az_manipulator/policies/push_chair.py).
+# PushChair policy, our best variant (az_manipulator/policies/chair/).
 # Hug the chair from behind (both hands beside it, low; its back against the body column),
 # carry it to the target while re-estimating it from the seat seen from above, turn so it goes
 # ahead of the base, let go and back off so it comes to rest, re-check and nudge if needed.
@@ -30,7 +30,7 @@ belief:
   reset_after_misses: 8
   seat_frame_agree_m: 0.2      # the PCA centre is off by up to ~0.13 along the chair's axis
 go_behind:
-  enabled: true
+  when: target_off_line        # circle to the chair's far side when the target lies off the line
   max_angle_rad: 0.6
   done_angle_rad: 0.3
   min_distance_m: 0.3
@@ -72,17 +72,16 @@ carry:
   speed_m_s: 0.3
   slow_gain_per_s: 1.3
   min_speed_m_s: 0.02
-  turn_to_target: true
+  method: turn_and_watch       # turn the chair ahead, slow sideways, keep contact, watch tilt and loss
   turn_rate_rad_s: 0.3
   turn_min_dist_m: 0.2
-  sideways_slowdown: true
   min_speed_share: 0.3
   keep_contact_gain: 1.0
   stop_m: 0.035
   max_tilt_rad: 0.1            # the task fails at 0.157 (0.05 pi)
   tilt_steps: 3                # one odd seat fit is not a tilt
 settle:
-  release: true
+  finish: let_go               # let go and back off once there, so the chair is left static
   back_off_m: 0.25
   back_off_speed_m_s: 0.2
   back_off_slow_gain_per_s: 3.0

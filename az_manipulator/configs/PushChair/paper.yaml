@@ -11,22 +11,12 @@ belief:
   gate_m: 10.0
   reset_after_misses: 1
 go_behind:
-  enabled: false              # the paper hugs from where it stands
-  speed_m_s: 0.4
-  step_rad: 0.25
-approach:
-  lost_m: 10.0                # no "lost the chair" check
-  lost_sideways_m: 10.0
-  lost_unseen_steps: 1000000
+  when: never                 # the paper hugs from where it stands
 carry:
   slow_gain_per_s: 1.0
-  turn_to_target: false       # the base keeps its heading; the chair goes where the base goes
-  turn_rate_rad_s: 0.4
-  sideways_slowdown: false
-  keep_contact_gain: 0.0
-  max_tilt_rad: 10.0          # no tilt watch
+  method: keep_heading        # the chair goes where the base goes; no tilt or loss watch
 settle:
-  release: false              # nudge while hugging; never let go
+  finish: keep_hugging        # nudge while hugging; never let go
   back_off_m: 0.0
   max_nudges: 3
 control:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from az_manipulator.policies.move_bucket import MoveBucketPolicy
+from az_manipulator.policies.bucket.policy import MoveBucketPolicy
 
 from .surface import PerfectViewOracle
 

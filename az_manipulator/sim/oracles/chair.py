@@ -11,10 +11,10 @@ import dataclasses
 import numpy as np
 
 from az_manipulator.config import load_yaml
-from az_manipulator.policies.chair_bucket_motion import to_robot
-from az_manipulator.policies.chair_config import PushChairConfig
-from az_manipulator.policies.chair_perception import ChairView, _near_and_rear
-from az_manipulator.policies.push_chair import PushChairPolicy
+from az_manipulator.planar import to_robot
+from az_manipulator.policies.chair.config import PushChairConfig
+from az_manipulator.policies.chair.perception import ChairView, _near_and_rear
+from az_manipulator.policies.chair.policy import PushChairPolicy
 
 from ..tasks.base import link_pose
 from ..tasks.push_chair import tilt_of

@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from az_manipulator.policies.bucket_perception import BucketView
-from az_manipulator.policies.chair_bucket_motion import HEIGHT_JOINT, to_robot, to_world
+from az_manipulator.planar import to_robot, to_world
+from az_manipulator.policies.bucket.perception import BucketView
+from az_manipulator.robot_geometry import HEIGHT
 
 
 class BucketTracker:
@@ -46,7 +47,7 @@ class BucketTracker:
         self.held = True
         if self.view is not None:
             self._rel_xy = to_robot(q, self.view.centre_xy)
-            self._rel_z = self.view.rim_z - q[HEIGHT_JOINT]
+            self._rel_z = self.view.rim_z - q[HEIGHT]
 
     def let_go(self) -> None:
         self.held = False
@@ -55,7 +56,7 @@ class BucketTracker:
     def update(self, view: BucketView, q: np.ndarray) -> None:
         self.last = view if view.seen else None
         if self.held and self._rel_xy is not None:
-            predicted = self._replace(self.view, to_world(q, self._rel_xy), self._rel_z + q[HEIGHT_JOINT])
+            predicted = self._replace(self.view, to_world(q, self._rel_xy), self._rel_z + q[HEIGHT])
             if view.seen:
                 self.drop_m = float(predicted.rim_z - view.rim_z)
                 close = np.linalg.norm(view.centre_xy - predicted.centre_xy) < self.gate_m

@@ -3,20 +3,8 @@
     point cloud -> chair estimates (backrest PCA from behind, seat from above) -> belief
       -> tree -> joint targets (hug posture by dual-arm IK once, base by velocity targets) -> PID
 
-The tree reads like the paper's diagram, with conditions instead of step counters:
-
-    PushChair
-      SeeChair                              wait until the chair is perceived
-      PlaceChair (re-checked every step)
-        Placed?  -> HoldPlaced              within tolerance and at rest: keep still (success
-                                            needs the chair static for 10 steps)
-        Attempt (at most 1 + max_nudges)
-          MoveChair: (holding it already, or GoBehind -> HugPosture -> Engage -> HoldChair)
-                     -> Carry [-> BackOff]
-          or, when a step of it failed: BackOff, then the next attempt
-        GaveUp -> hold still
-
-Variants are configs (``configs/PushChair_{paper,default}.yaml``):
+The tree is in :mod:`.tree`, its leaves in :mod:`.behaviours`. Variants are configs
+(``configs/PushChair/{default,paper}.yaml``):
 - paper: the seed's method. The chair centre is the PCA/bounding-box estimate alone, the base
   keeps its heading while it drives the hugged chair to the target, and it "nudges" by further
   carry rounds while still hugging. The paper's PID gains.
@@ -33,18 +21,17 @@ imports the simulator.
 from __future__ import annotations
 
 import numpy as np
-import py_trees
 
-from az_manipulator.behavior.leaves import Condition, Do
-from az_manipulator.policies.chair_bucket_motion import HandPose, PostureSolver, mirrored, to_robot
-from az_manipulator.policies.chair_config import PushChairConfig
-from az_manipulator.policies.chair_motions import ChairMotions
-from az_manipulator.policies.chair_perception import frame_estimate, seat_estimate
-from az_manipulator.policies.chair_tracking import ChairTracker
-from az_manipulator.policies.dual_arm import DualArmPolicy, largest_object, object_points
-
-Sequence = py_trees.composites.Sequence
-Selector = py_trees.composites.Selector
+from az_manipulator.perception.objects import largest_object, object_points
+from az_manipulator.planar import to_robot
+from az_manipulator.planning.postures import HandPose, PostureSolver, mirrored
+from az_manipulator.policies.chair.config import PushChairConfig
+from az_manipulator.policies.chair.episode import ChairEpisode
+from az_manipulator.policies.chair.perception import frame_estimate, seat_estimate
+from az_manipulator.policies.chair.tracking import ChairTracker
+from az_manipulator.policies.chair.tree import build_tree
+from az_manipulator.policies.dual_arm import DualArmPolicy
+from az_manipulator.robot_geometry import BASE_XY
 
 
 def load_chair_config(config) -> PushChairConfig:
@@ -58,11 +45,9 @@ class PushChairPolicy(DualArmPolicy):
 
     def __init__(self, env_name: str = "PushChair-v0", config=None):
         self.cfg = load_chair_config(config)
-        self.motions = ChairMotions(self)
-        self.tracker = ChairTracker(self.cfg.belief, self.cfg.settle.still_steps)
+        self.hug_postures: dict[float, np.ndarray] = {}  # hand spacing -> both arms' joints (BOTH_ARMS)
         super().__init__(env_name, self.cfg)
         self.hug_postures = self._solve_hug_postures()
-        self.hug_arms: np.ndarray | None = None  # the posture of the current hug (see ChairMotions)
 
     def _solve_hug_postures(self) -> dict[float, np.ndarray]:
         """Arm joints of the hug posture for each hand spacing the config offers (IK once each)."""
@@ -74,15 +59,16 @@ class PushChairPolicy(DualArmPolicy):
                 out[float(lateral)] = arms
         return out
 
-    def reset(self) -> None:
-        self.tracker = ChairTracker(self.cfg.belief, self.cfg.settle.still_steps)
-        self.hug_arms = None
-        super().reset()
+    def new_episode(self) -> ChairEpisode:
+        return ChairEpisode(tracker=ChairTracker(self.cfg.belief, self.cfg.settle.still_steps))
+
+    def task_tree(self, board):
+        return build_tree(board, self, self.cfg)
 
     # ------------------------------------------------------------------ perception
     def perceive(self, obs: dict, q: np.ndarray) -> None:
         p = self.cfg.perception
-        points = largest_object(object_points(obs, q[:2], p), p)
+        points = largest_object(object_points(obs, q[BASE_XY], p), p)
         # Both views every step: the belief takes its centre from the config's sources only, but
         # the seat seen from above also tells when the chair is between the arms (engaged).
         views = {"frame": frame_estimate(points, q), "seat": seat_estimate(points, q, p)}
@@ -105,27 +91,6 @@ class PushChairPolicy(DualArmPolicy):
         a = self.cfg.approach
         if len(points) == 0:
             return 0.0
-        rel = to_robot(q, points)
-        near = (rel[:, 0] > a.sweep_x_m[0]) & (rel[:, 0] < a.sweep_x_m[1]) & (rel[:, 2] < a.sweep_z_max_m)
-        return float(np.max(np.abs(rel[near, 1]))) if np.any(near) else 0.0
-
-    # ------------------------------------------------------------------ tree
-    def build_tree(self, board):
-        mo, s = self.motions, self.cfg.settle
-        take_hold = Sequence("TakeHold", memory=True, children=[
-            Do("HandsOn", mo.hands_on), mo.go_behind(), mo.hug_posture(), mo.engage(), Do("HoldChair", mo.take_hold)])
-        hugged = Selector("Hugged", memory=True, children=[Condition("HoldingChair", lambda: self.tracker.held),
-                                                           take_hold])
-        steps = [hugged, mo.carry()]  # paper: a further round while still hugging is its "nudge"
-        if s.release:
-            steps.append(mo.back_off())
-        move_or_back_off = Selector("MoveOrBackOff", memory=True, children=[
-            Sequence("MoveChair", memory=True, children=steps),
-            Sequence("AfterFailure", memory=True, children=[
-                mo.back_off("BackOffAfterFailure"), Condition("TryAgain", lambda: False)])])
-        attempt = Sequence("Attempt", memory=True, children=[
-            Condition("AttemptsLeft", mo.attempts_left), Do("CountAttempt", mo.count_attempt), move_or_back_off])
-        placed = Sequence("Placed", memory=True, children=[Condition("ChairPlaced", mo.placed),
-                                                           mo.hold_still("HoldPlaced")])
-        place = Selector("PlaceChair", memory=False, children=[placed, attempt, mo.hold_still("GaveUp")])
-        return Sequence("PushChair", memory=True, children=[mo.see_chair(), place])
+        p_R = to_robot(q, points)
+        near = (p_R[:, 0] > a.sweep_x_m[0]) & (p_R[:, 0] < a.sweep_x_m[1]) & (p_R[:, 2] < a.sweep_z_max_m)
+        return float(np.max(np.abs(p_R[near, 1]))) if np.any(near) else 0.0

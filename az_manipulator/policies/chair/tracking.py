@@ -1,7 +1,7 @@
 """One belief about the chair's position, kept across steps (the one stateful piece of the chair
 policy's perception, explicit as the design asks).
 
-Per-step estimates (:mod:`az_manipulator.policies.chair_perception`) are noisy and sometimes
+Per-step estimates (:mod:`az_manipulator.policies.chair.perception`) are noisy and sometimes
 wrong (a seat glimpsed over the backrest from far away, a PCA axis flipped). The belief
 - prefers the seat view (accurate, but only seen from close, above the chair: while hugging it
   and right after letting go), else the backrest PCA (seen from behind; biased along the front
@@ -19,9 +19,9 @@ from collections import deque
 
 import numpy as np
 
-from az_manipulator.policies.chair_bucket_motion import to_robot, to_world
-from az_manipulator.policies.chair_config import ChairBelief
-from az_manipulator.policies.chair_perception import ChairView
+from az_manipulator.planar import to_robot, to_world
+from az_manipulator.policies.chair.config import ChairBelief
+from az_manipulator.policies.chair.perception import ChairView
 
 PREFERENCE = ("seat", "frame")
 

@@ -2,10 +2,10 @@
 
 Two views need two estimators:
 
-- From behind, before the robot touches the chair, :func:`estimate_chair_frame` (PCA of the
-  backrest, bounding-box centre; ``az_manipulator.perception.chair``) sees the backrest and
-  gives the chair's axes and a centre. Its centre has a bias along the front axis (the backrest
-  leans back by different amounts), which matters little there: it only aims the approach.
+- From behind, before the robot touches the chair, :func:`estimate_chair_frame` sees the
+  backrest and gives the chair's axes and a centre (below). Its centre has a bias along the front
+  axis (the backrest leans back by different amounts), which matters little there: it only aims
+  the approach.
 - Once the robot has the chair between its arms, the cameras (on the base, 2 m up, 45 degrees
   down) look over the backrest onto the seat: the backrest drops out of view and PCA of "the
   upper points" picks the wrong axis. The seat's top face is seen instead. Its front edge and its
@@ -16,8 +16,19 @@ Two views need two estimators:
   seat, about that far behind the front edge: office seats are 0.44-0.52 m deep and sit up to a
   few centimetres ahead of the column.
 
-:func:`~az_manipulator.policies.dual_arm.object_points` is the fast cut of the raw cloud both use (192000 points a step at the
-full camera size: boolean masks, nothing slower).
+The backrest frame (:func:`estimate_chair_frame`): the robot sees the chair mostly from behind,
+so the plain mean of its points lies too far back (seed paper: 0.11 m error against 0.038 m for
+this method). Instead the backrest (the chair's upper points) gives the chair's axes in the
+ground plane by PCA: its long axis is the backrest's width, the perpendicular is front-back. The
+centre is the middle of the chair's bounding box along both axes; the seat faces away from the
+backrest. Seen from straight behind, the backrest hides the seat and the base, so the visible box
+is only as deep as the backrest. The centre along the front axis is then taken as at least half a
+typical chair footprint (``footprint_depth_m``) in front of the rearmost point: the box middle
+when the chair shows more depth than that, the prior otherwise. Its parameters are the ``chair``
+section of ``configs/perception.yaml``.
+
+:func:`~az_manipulator.perception.objects.object_points` is the fast cut of the raw cloud the
+policy uses; :func:`chair_points` the figures' and tests' cut of a segmented cloud.
 """
 from __future__ import annotations
 
@@ -25,33 +36,75 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from az_manipulator.perception.chair import ChairFrame, estimate_chair_frame
-from az_manipulator.policies.chair_bucket_motion import to_robot, to_world
+from az_manipulator.perception.cloud import SegmentedCloud, as_points, largest_cluster, pca, robust_range
+from az_manipulator.perception.config import ChairConfig, default_config
+from az_manipulator.planar import to_robot, to_world
+from az_manipulator.policies.chair.config import ChairPerceptionParams
+from az_manipulator.robot_geometry import BASE_XY, BASE_YAW
 
 
+# ---------------------------------------------------------------------- from behind: the backrest frame
 @dataclass(frozen=True)
-class ChairPerceptionParams:
-    min_z_m: float  # object points: above this (floor and the target marker's lower half out)
-    max_z_m: float  # ... and below this (nothing of a chair is higher)
-    max_range_m: float  # ... and this close to the base (the rest of the scene is empty floor)
-    cluster_cell_m: float  # connected-component grid that isolates the chair from stray points
-    min_points: int  # fewer object points: "not seen"
-    seat_band_m: list  # seat-top search: heights [low, high] above the floor
-    seat_bin_m: float  # histogram bin of the seat-top search
-    seat_half_thickness_m: float  # points this close to the seat-top height belong to its face
-    seat_min_points: int
-    seat_box_m: list  # seat search region in the robot frame: [x_min, x_max, |y| max]
-    seat_width_range_m: list  # a plausible seat is this wide (else it is not the seat) ...
-    seat_min_depth_m: float  # ... and shows at least this much of its depth
-    view_cut_margin_m: float  # outline edges this close to the nearest seen point are the camera's cut
-    min_edge_length_m: float  # seat outline edges must add up to this for a turn estimate
-    front_edge_depth_m: float  # points this close to the front edge give its ends
-    front_to_root_m: float  # chair root this far behind the seat's front edge
-    seat_max_ahead_m: float  # a seat centre farther ahead than this is a glimpse, not a view
-    tilt_min_spread_m: float  # seat tilt only from a face this wide (2 sigma) in every direction
-    extent_percentile: float  # edges as robust percentiles of the points
+class ChairFrame:
+    seen: bool
+    centre_m: np.ndarray | None = None  # (3,) middle of the bounding box in the ground plane, z = 0
+    heading_rad: float = float("nan")  # world yaw of the direction the seat faces
+    backrest_axis: np.ndarray | None = None  # (3,) horizontal unit along the backrest's width
+    front_axis: np.ndarray | None = None  # (3,) horizontal unit, backrest -> seat front
+    extents_m: np.ndarray | None = None  # (2,) bounding box along backrest_axis and front_axis
+    mean_m: np.ndarray | None = None  # (3,) plain mean of the chair's points (for comparison)
+    n_points: int = 0
+    n_backrest_points: int = 0
 
 
+def chair_points(cloud: SegmentedCloud, cfg: ChairConfig | None = None) -> np.ndarray:
+    """The chair from a PushChair cloud: not robot, above the floor, the largest connected
+    group (the target marker at the origin is a separate one)."""
+    cfg = cfg or default_config().chair
+    p = cloud.without("robot").xyz
+    p = p[p[:, 2] > cfg.min_height_m]
+    if len(p) == 0:
+        return p
+    return p[largest_cluster(p, cfg.cluster_cell_m)]
+
+
+def estimate_chair_frame(points, viewpoint_xy=None, cfg: ChairConfig | None = None) -> ChairFrame:
+    """Centre and heading of a chair from its points (metres, world frame, floor removed).
+
+    ``viewpoint_xy`` (the robot base, from ``obs["agent"]``) settles which way the chair faces
+    when only the backrest is visible: then it is seen from behind.
+    """
+    cfg = cfg or default_config().chair
+    p = as_points(points)
+    if len(p) < cfg.min_points:
+        return ChairFrame(False, n_points=len(p))
+    z = p[:, 2]
+    z_lo, z_hi = z.min(), z.max()
+    back = p[z >= z_lo + cfg.backrest_min_height_fraction * (z_hi - z_lo)]
+    if len(back) < cfg.backrest_min_points:
+        return ChairFrame(False, n_points=len(p), n_backrest_points=len(back))
+    _, w, vecs = pca(back[:, :2])
+    if w[0] <= 1e-12:
+        return ChairFrame(False, n_points=len(p), n_backrest_points=len(back))
+    u = np.array([vecs[0, 0], vecs[1, 0], 0.0])
+    v = np.array([-u[1], u[0], 0.0])
+    ahead = float((p.mean(0) - back.mean(0)) @ v)  # the rest of the chair lies in front of the backrest
+    if abs(ahead) >= cfg.min_seat_offset_m or viewpoint_xy is None:
+        if ahead < 0:
+            v = -v
+    elif float((back.mean(0)[:2] - np.asarray(viewpoint_xy, float)[:2]) @ v[:2]) < 0:
+        v = -v  # only the backrest shows: it is seen from behind, the seat faces away from the viewer
+    if float(np.cross(u, v)[2]) < 0:  # keep (u, v, up) right-handed
+        u = -u
+    lo_u, hi_u = robust_range(p @ u, cfg.extent_percentile)
+    lo_v, hi_v = robust_range(p @ v, cfg.extent_percentile)
+    centre_v = max((lo_v + hi_v) / 2, lo_v + cfg.footprint_depth_m / 2)
+    centre = u * (lo_u + hi_u) / 2 + v * centre_v
+    return ChairFrame(True, centre, float(np.arctan2(v[1], v[0])), u, v, np.array([hi_u - lo_u, hi_v - lo_v]),
+                      p.mean(0), len(p), len(back))
+
+
+# ---------------------------------------------------------------------- per step: one view of the chair
 @dataclass(frozen=True)
 class ChairView:
     """One step's chair estimate (world frame, metres and radians)."""
@@ -66,8 +119,8 @@ class ChairView:
 
 
 def frame_estimate(points: np.ndarray, q: np.ndarray, frame_cfg=None) -> ChairView:
-    """From behind: the perception module's PCA chair frame."""
-    frame: ChairFrame = estimate_chair_frame(points, q[:2], frame_cfg)
+    """From behind: the backrest frame (:func:`estimate_chair_frame`) as one step's view."""
+    frame: ChairFrame = estimate_chair_frame(points, q[BASE_XY], frame_cfg)
     if not frame.seen:
         return ChairView(False, n_points=len(points))
     return ChairView(True, frame.centre_m[:2].copy(), float(frame.heading_rad), "frame", n_points=len(points),
@@ -122,7 +175,8 @@ def seat_estimate(points: np.ndarray, q: np.ndarray, p: ChairPerceptionParams) -
     if centre_rel[0] > p.seat_max_ahead_m:
         return ChairView(False, n_points=len(face))
     centre = to_world(q, centre_rel)
-    return ChairView(True, centre, float(q[2] + turn), "seat", tilt, n_points=len(face), **_near_and_rear(points, q))
+    return ChairView(True, centre, float(q[BASE_YAW] + turn), "seat", tilt, n_points=len(face),
+                     **_near_and_rear(points, q))
 
 
 def seat_turn(xy: np.ndarray, p: ChairPerceptionParams) -> float | None:

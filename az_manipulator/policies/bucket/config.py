@@ -1,11 +1,29 @@
-"""Typed parameters of the MoveBucket policy; ``configs/MoveBucket_{paper,default}.yaml`` are
-their one source (no defaults here, so a YAML key cannot silently fall back to code)."""
+"""Typed parameters of the MoveBucket policy; ``configs/MoveBucket/default.yaml`` (and the
+variants over it) are their one source (no defaults here, so a YAML key cannot silently fall back
+to code). ``decision.hold`` (a ``Literal``) chooses the tree's branches when it is built.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 from az_manipulator.config import load_policy_variant
-from az_manipulator.policies.bucket_perception import BucketPerceptionParams
+
+
+@dataclass(frozen=True)
+class BucketPerceptionParams:
+    min_z_m: float  # bucket points: above the target platform's top (z = 0.1 m) and this margin
+    max_z_m: float
+    max_range_m: float  # ... and within this of the base on each axis
+    cluster_cell_m: float  # connected-component grid that isolates the bucket
+    min_points: int
+    outer_face_band_m: float  # points within this outside-or-inside of the rim's outer radius: its outer face
+    lip_max_depth_m: float  # the lip's underside is searched at most this far below the rim
+    clutter_sectors: int  # directions round the rim for the handle clutter
+    clutter_radial_m: float  # finger region: this far inside and outside the rim ...
+    clutter_below_m: float  # ... from this far below the rim top ...
+    clutter_above_m: float  # ... to this far above it
+    rim_face_tol_m: float  # points this close to the rim's top face (or on the wall below it) are rim
 
 
 @dataclass
@@ -16,8 +34,8 @@ class BucketBelief:
 
 @dataclass
 class Decision:
-    grasp_thin_rims: bool  # thin rims (the perception's verdict) are grasped, thick ones hugged;
-    # false: every bucket is hugged
+    hold: Literal["hug_all", "grasp_thin_rims"]  # hug_all: every bucket is hugged; grasp_thin_rims
+    # (the seed's): thin rims (the perception's verdict) are grasped, thick ones hugged
 
 
 @dataclass

@@ -1,11 +1,38 @@
-"""Typed parameters of the PushChair policy; ``configs/PushChair_{paper,default}.yaml`` are their
-one source (no defaults here, so a YAML key cannot silently fall back to code)."""
+"""Typed parameters of the PushChair policy; ``configs/PushChair/default.yaml`` (and the variants
+over it) are their one source (no defaults here, so a YAML key cannot silently fall back to code).
+
+Three ``Literal`` fields choose behaviours when the tree is built (a variant is a choice of
+classes, not an ``if`` inside a leaf): ``go_behind.when``, ``carry.method``, ``settle.finish``.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 from az_manipulator.config import load_policy_variant
-from az_manipulator.policies.chair_perception import ChairPerceptionParams
+
+
+@dataclass(frozen=True)
+class ChairPerceptionParams:
+    min_z_m: float  # object points: above this (floor and the target marker's lower half out)
+    max_z_m: float  # ... and below this (nothing of a chair is higher)
+    max_range_m: float  # ... and this close to the base (the rest of the scene is empty floor)
+    cluster_cell_m: float  # connected-component grid that isolates the chair from stray points
+    min_points: int  # fewer object points: "not seen"
+    seat_band_m: list  # seat-top search: heights [low, high] above the floor
+    seat_bin_m: float  # histogram bin of the seat-top search
+    seat_half_thickness_m: float  # points this close to the seat-top height belong to its face
+    seat_min_points: int
+    seat_box_m: list  # seat search region in the robot frame: [x_min, x_max, |y| max]
+    seat_width_range_m: list  # a plausible seat is this wide (else it is not the seat) ...
+    seat_min_depth_m: float  # ... and shows at least this much of its depth
+    view_cut_margin_m: float  # outline edges this close to the nearest seen point are the camera's cut
+    min_edge_length_m: float  # seat outline edges must add up to this for a turn estimate
+    front_edge_depth_m: float  # points this close to the front edge give its ends
+    front_to_root_m: float  # chair root this far behind the seat's front edge
+    seat_max_ahead_m: float  # a seat centre farther ahead than this is a glimpse, not a view
+    tilt_min_spread_m: float  # seat tilt only from a face this wide (2 sigma) in every direction
+    extent_percentile: float  # edges as robust percentiles of the points
 
 
 @dataclass
@@ -38,7 +65,7 @@ class HugPosture:
 class GoBehind:
     """Before the hug: stand on the chair's far side from the target, so it is pushed ahead of the
     body, not dragged sideways by one hand (it slips out between the arms)."""
-    enabled: bool
+    when: Literal["target_off_line", "never"]  # never: hug from where the robot stands (the seed's)
     max_angle_rad: float  # go round when the target lies more than this off the line robot -> chair
     done_angle_rad: float  # ... until it lies within this
     min_distance_m: float  # only when the chair is at least this far from the target (not to nudge)
@@ -66,7 +93,7 @@ class Approach:
     contact_still_m: float  # ... while the chair kept its place ahead within this: pushing it
     contact_max_rear_m: float  # ... and its rear (when seen) no farther ahead than this (a noisy
     # estimate that moves with the robot is not a contact)
-    lost_m: float  # chair centre farther ahead than this while carrying: it was left behind
+    lost_m: float  # chair centre farther ahead than this while carrying (turn_and_watch): left behind
     lost_sideways_m: float  # ... or this far to the side (it slipped out between the arms)
     lost_unseen_steps: int  # ... or its seat out of view this many steps running
 
@@ -76,12 +103,15 @@ class Carry:
     speed_m_s: float  # top speed of the base with the chair
     slow_gain_per_s: float  # speed = gain x distance to go, near the target
     min_speed_m_s: float
-    turn_to_target: bool  # turn the base so the chair goes ahead of it (else keep the heading)
+    method: Literal["turn_and_watch", "keep_heading"]
+    # turn_and_watch: turn the base so the chair goes ahead of it, slow down by how far the target
+    #   lies off the heading (pushed sideways, the chair is held by one hand only), keep the chair
+    #   at its engaged distance, and stop when it tilts or is lost (the fields below);
+    # keep_heading (the seed's): the base keeps its heading, drives the chair centre to the target
+    #   and watches nothing. The fields from turn_rate_rad_s on serve turn_and_watch only.
     turn_rate_rad_s: float  # base turn rate while the chair is held (a sweep of the hands)
     turn_min_dist_m: float  # no turning within this of the target (its direction gets noisy)
-    sideways_slowdown: bool  # scale the speed down by how far the target lies off the heading
-    # (pushed sideways, the chair is held by one hand only; turning first keeps it between the arms)
-    min_speed_share: float  # ... but not below this share of the speed
+    min_speed_share: float  # sideways slowdown: not below this share of the speed
     keep_contact_gain: float  # per s: how hard the base keeps the chair at its engaged distance
     stop_m: float  # chair centre this close to the target: stop carrying
     max_tilt_rad: float  # perceived seat tilt above this ...
@@ -90,7 +120,8 @@ class Carry:
 
 @dataclass
 class Settle:
-    release: bool  # let go and back off once there (else keep hugging and nudge in place)
+    finish: Literal["let_go", "keep_hugging"]  # let go and back off once there, or keep hugging and
+    # nudge in place (the seed's)
     back_off_m: float  # how far the base backs out of the hug
     back_off_speed_m_s: float
     back_off_slow_gain_per_s: float
