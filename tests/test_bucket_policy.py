@@ -7,10 +7,10 @@ import pytest
 import obs_builders
 from az_manipulator.obs_format import ObservationError
 from az_manipulator.perception.fixtures import fixture_paths, load_fixture
-from az_manipulator.policies.bucket_config import MoveBucketConfig
-from az_manipulator.policies.bucket_perception import BucketView, bucket_view
-from az_manipulator.policies.bucket_tracking import BucketTracker
-from az_manipulator.policies.move_bucket import MoveBucketPolicy
+from az_manipulator.policies.bucket.config import MoveBucketConfig
+from az_manipulator.policies.bucket.perception import BucketView, bucket_view
+from az_manipulator.policies.bucket.policy import MoveBucketPolicy
+from az_manipulator.policies.bucket.tracking import BucketTracker
 
 ENV = "MoveBucket-v0"
 START_Q = np.r_[0.5, np.tile(np.r_[[0, 0, 0, -1.5, 0, 3, 0.78], 0.02, 0.02], 2)]  # height, both arms
@@ -45,17 +45,41 @@ def policy():
 
 
 @pytest.mark.parametrize("variant", ["default", "paper"])
-def test_trees_build_with_both_branches(variant):
+def test_trees_build_with_the_variants_branches(variant):
     p = MoveBucketPolicy(ENV, config=variant)
     names = {n.name for n in p.runner.root.iterate()}
-    assert {"SeeBucket", "GraspRim", "HugBody", "Carry", "SetDown", "LetGo", "BackOff", "HoldDelivered"} <= names
-    assert {"PlanGrasp", "PlanHug", "LetGoAfterFailure"} <= names
+    assert {"SeeBucket", "HugBody", "Carry", "SetDown", "LetGo", "BackOff", "HoldDelivered"} <= names
+    assert {"PlanHug", "Squeeze", "LetGoAfterFailure"} <= names
+    # decision.hold picks the branches when the tree is built: the rim grasp is the paper's only
+    assert ({"GraspRim", "ThinRim", "PlanGrasp", "CloseOnRim", "HugIt"} <= names) == (variant == "paper")
+    assert not ({"GraspRim", "PlanGrasp"} & names) or variant == "paper"
     assert "MoveBucket" in py_trees.display.ascii_tree(p.runner.root)
+
+
+def test_a_bad_hold_choice_is_refused_naming_the_allowed_ones(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("base: default\ndecision:\n  hold: pinch\n")
+    with pytest.raises(ValueError, match=r"decision\.hold: 'pinch' is not one of \['hug_all', 'grasp_thin_rims'\]"):
+        MoveBucketConfig.load(str(bad))
+
+
+def test_leaves_register_their_board_keys_and_share_one_episode_object():
+    from az_manipulator.policies.bucket.episode import BucketEpisode
+    from az_manipulator.policies.dual_arm import EPISODE_KEY
+
+    p = MoveBucketPolicy(ENV, config="paper")
+    assert isinstance(p.board.get(EPISODE_KEY), BucketEpisode) and p.board.get(EPISODE_KEY) is p.episode
+    leaves = {n.name: n for n in p.runner.root.iterate() if not n.children}
+    short = lambda keys: {k.split("/")[-1] for k in keys}  # noqa: E731
+    plan = leaves["PlanGrasp"].keys
+    assert {EPISODE_KEY, "ik_result", "command"} <= short(plan.write) and "q" in short(plan.read)
+    assert short(leaves["ThinRim"].keys.write) == set(), "a condition writes nothing"
+    assert short(leaves["ThinRim"].keys.read) == {"q", EPISODE_KEY}
 
 
 def test_variants_differ_where_they_should():
     d, p = MoveBucketConfig.load("default"), MoveBucketConfig.load("paper")
-    assert not d.decision.grasp_thin_rims and p.decision.grasp_thin_rims
+    assert d.decision.hold == "hug_all" and p.decision.hold == "grasp_thin_rims"
     assert d.done.max_attempts > p.done.max_attempts == 1
     assert p.control.yaw_kp is None
 

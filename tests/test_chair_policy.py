@@ -7,14 +7,13 @@ import pytest
 import obs_builders
 from az_manipulator.obs_format import ObservationError
 from az_manipulator.perception.fixtures import fixture_paths, load_fixture
-from az_manipulator.policies.chair_bucket_motion import (heading, speed_towards, to_robot, to_world, velocity_target,
-                                                         yaw_target)
-from az_manipulator.policies.chair_config import PushChairConfig
-from az_manipulator.policies.chair_perception import seat_estimate
-from az_manipulator.policies.dual_arm import object_points
-from az_manipulator.policies.chair_tracking import ChairTracker
-from az_manipulator.policies.chair_perception import ChairView
-from az_manipulator.policies.push_chair import PushChairPolicy
+from az_manipulator.control.base_velocity import speed_towards, velocity_target, yaw_target
+from az_manipulator.perception.objects import object_points
+from az_manipulator.planar import heading, to_robot, to_world
+from az_manipulator.policies.chair.config import PushChairConfig
+from az_manipulator.policies.chair.perception import ChairView, seat_estimate
+from az_manipulator.policies.chair.policy import PushChairPolicy
+from az_manipulator.policies.chair.tracking import ChairTracker
 
 ENV = "PushChair-v0"
 START_Q = np.r_[0.9, np.tile(np.r_[[0, 0, 0, -1.5, 0, 3, 0.78], 0.02, 0.02], 2)]  # height, both arms
@@ -55,8 +54,26 @@ def test_trees_build_and_read_like_the_paper(variant):
     names = {n.name for n in p.runner.root.iterate()}
     assert {"SeeChair", "HugPosture", "Engage", "Carry", "HoldPlaced", "GaveUp"} <= names
     assert ("BackOff" in names) == (variant == "default")  # the paper nudges while still hugging
+    assert ("GoBehind" in names) == (variant == "default")  # go_behind.when: never leaves it out
     assert p.hug_postures, "the hug posture must have a dual-arm IK solution"
     assert "PushChair" in py_trees.display.ascii_tree(p.runner.root)
+
+
+def test_literal_fields_choose_the_classes():
+    from az_manipulator.policies.chair.behaviours import ChairPlaced, ChairPlacedAndFree, TurnAndWatchCarry
+
+    leaves = {v: {n.name: type(n) for n in PushChairPolicy(ENV, config=v).runner.root.iterate()}
+              for v in ("default", "paper")}
+    assert leaves["default"]["Carry"] is TurnAndWatchCarry and leaves["paper"]["Carry"] is not TurnAndWatchCarry
+    assert leaves["default"]["ChairPlaced"] is ChairPlacedAndFree and leaves["paper"]["ChairPlaced"] is ChairPlaced
+
+
+@pytest.mark.parametrize("section, key", [("carry", "method"), ("settle", "finish"), ("go_behind", "when")])
+def test_a_bad_choice_is_refused_naming_the_allowed_ones(tmp_path, section, key):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(f"base: default\n{section}:\n  {key}: sometimes\n")
+    with pytest.raises(ValueError, match=rf"{section}\.{key}: 'sometimes' is not one of \["):
+        PushChairConfig.load(str(bad))
 
 
 def test_config_is_typed_and_named():

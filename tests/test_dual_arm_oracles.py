@@ -27,7 +27,7 @@ def test_box_and_cylinder_samples_lie_on_their_surfaces():
 def test_oracle_config_applies_its_overrides_and_rejects_unknown_sections(tmp_path, monkeypatch):
     cfg = oracle_config()
     assert cfg.carry.max_tilt_rad == pytest.approx(0.14) and cfg.carry.speed_m_s == pytest.approx(0.35)
-    from az_manipulator.policies.chair_config import PushChairConfig
+    from az_manipulator.policies.chair.config import PushChairConfig
     assert cfg.approach == PushChairConfig.load("default").approach  # untouched sections stay the policy's
     bad = tmp_path / "bad.yaml"
     bad.write_text("base_variant: default\noverrides:\n  flying:\n    speed_m_s: 1.0\n")

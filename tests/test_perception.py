@@ -15,13 +15,14 @@ from hypothesis.extra.numpy import arrays
 
 from az_manipulator.obs_format import ObservationError, agent_layout
 from az_manipulator.perception import (HandleAccumulator, OpeningTracker, PerceptionConfig, capture_front,
-                                       default_config, door_opening, drawer_opening, estimate_chair_frame,
-                                       estimate_handle, estimate_rim, fit_plane, sample_antipodal_grasps,
-                                       split_observation, voxel_downsample)
+                                       default_config, door_opening, drawer_opening, estimate_handle, fit_plane,
+                                       sample_antipodal_grasps, split_observation, voxel_downsample)
 from az_manipulator.perception.cloud import largest_cluster, valid_points
 from az_manipulator.perception.fixtures import Frame, load_fixture, save_fixture
 from az_manipulator.perception.grasps import estimate_normals, estimate_normals_numpy
 from az_manipulator.perception.planes import Plane
+from az_manipulator.policies.bucket.perception import estimate_rim
+from az_manipulator.policies.chair.perception import estimate_chair_frame
 
 PERCEPTION_DIR = Path(__file__).resolve().parents[1] / "az_manipulator" / "perception"
 CFG = default_config()

@@ -9,10 +9,10 @@ import pytest
 from scipy.spatial import cKDTree
 
 from az_manipulator.obs_format import agent_layout
-from az_manipulator.perception import (HandleAccumulator, OpeningTracker, bucket_points, chair_points,
-                                       estimate_chair_frame, estimate_rim, sample_antipodal_grasps,
-                                       split_observation)
+from az_manipulator.perception import HandleAccumulator, OpeningTracker, sample_antipodal_grasps, split_observation
 from az_manipulator.perception.fixtures import DATA_DIR, fixture_paths, load_fixture
+from az_manipulator.policies.bucket.perception import bucket_points, estimate_rim
+from az_manipulator.policies.chair.perception import chair_points, estimate_chair_frame
 
 CABINET_TASKS = ("OpenCabinetDrawer", "OpenCabinetDoor")
 MAX_FIXTURE_MB = 30.0
