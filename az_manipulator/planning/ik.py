@@ -255,7 +255,7 @@ class RobotKinematics:
         for t in targets:
             self._add_target(ik, t, tol_scale)
         if d_min > 0:
-            for s in {t.side for t in targets}:
+            for s in sorted({t.side for t in targets}):  # a fixed order: a set's follows PYTHONHASHSEED
                 ik.AddPointToPointDistanceConstraint(self.model.tcp_frames[s], np.zeros(3), self._body_frame,
                                                      self._body_offset, d_min + 1e-4, 1e3)
         q_ref = self.model.to_drake(q_current)
