@@ -129,7 +129,7 @@ def _check_literal(hint, value, where: str) -> None:
         return
     allowed = [v for lit in options for v in typing.get_args(lit)]
     if value not in allowed:
-        raise ValueError(f"{where}: {value!r} is not allowed; one of {allowed}")
+        raise ValueError(f"{where}: {value!r} is not one of {allowed}")
 
 
 def _dataclass_in(hint) -> type | None:

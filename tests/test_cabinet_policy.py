@@ -97,7 +97,7 @@ def test_a_bad_variant_choice_names_the_value_and_the_allowed_ones(tmp_path, sec
     data[section][key] = bad
     path = tmp_path / "bad.yaml"
     path.write_text(__import__("yaml").safe_dump(data))
-    with pytest.raises(ValueError, match=rf"{section}\.{key}: {bad!r} is not allowed; one of \["):
+    with pytest.raises(ValueError, match=rf"{section}\.{key}: {bad!r} is not one of \["):
         CabinetPolicyConfig.load(task, str(path))
 
 

@@ -16,8 +16,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from az_manipulator.obs_format import ObservationError, agent_layout
-from az_manipulator.perception import (PerceptionConfig, default_config, estimate_chair_frame, estimate_rim,
-                                       fit_plane, split_observation, voxel_downsample)
+from az_manipulator.perception import PerceptionConfig, default_config, fit_plane, split_observation, voxel_downsample
 from az_manipulator.perception.cloud import largest_cluster, valid_points
 from az_manipulator.perception.fixtures import Frame, load_fixture, save_fixture
 from az_manipulator.perception.planes import Plane
@@ -25,6 +24,8 @@ from az_manipulator.policies.cabinet import opening as O
 from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
 from az_manipulator.policies.cabinet.perception import (PointAccumulator, estimate_handle, grasp_candidates,
                                                         grasp_rotation, target_points)
+from az_manipulator.policies.bucket.perception import estimate_rim
+from az_manipulator.policies.chair.perception import estimate_chair_frame
 
 PACKAGE_DIR = Path(__file__).resolve().parents[1] / "az_manipulator"
 PERCEPTION_DIRS = (PACKAGE_DIR / "perception", PACKAGE_DIR / "policies" / "cabinet")

@@ -12,13 +12,15 @@ import pytest
 from scipy.spatial import cKDTree
 
 from az_manipulator.obs_format import agent_layout
-from az_manipulator.perception import bucket_points, chair_points, estimate_chair_frame, estimate_rim, split_observation
+from az_manipulator.perception import split_observation
 from az_manipulator.perception.fixtures import DATA_DIR, fixture_paths, load_fixture
+from az_manipulator.policies.bucket.perception import bucket_points, estimate_rim
 from az_manipulator.policies.cabinet import opening as O
 from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
 from az_manipulator.policies.cabinet.episode import CabinetEpisode
 from az_manipulator.policies.cabinet.perception import estimate_handle, target_points
 from az_manipulator.policies.cabinet.policy import HANDLE, LINK
+from az_manipulator.policies.chair.perception import chair_points, estimate_chair_frame
 
 CABINET_TASKS = ("OpenCabinetDrawer", "OpenCabinetDoor")
 MAX_FIXTURE_MB = 30.0

@@ -22,8 +22,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..perception.bucket import bucket_points, estimate_rim  # noqa: E402
-from ..perception.chair import chair_points, estimate_chair_frame  # noqa: E402
+from ..policies.bucket.perception import bucket_points, estimate_rim  # noqa: E402
+from ..policies.chair.perception import chair_points, estimate_chair_frame  # noqa: E402
 from ..perception.cloud import split_observation  # noqa: E402
 from ..perception.fixtures import fixture_paths, load_fixture  # noqa: E402
 from ..evaluation.cli import camera_size_arg, positive_scale_arg  # noqa: E402
