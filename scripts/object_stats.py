@@ -202,7 +202,7 @@ def summary_cell(values) -> str:
     v = np.asarray([x for x in values if isinstance(x, (int, float)) and np.isfinite(x)], float)
     if len(v) == 0:
         return "-"
-    fmt = (lambda x: f"{x:.0f}") if np.all(v == np.round(v)) and np.max(np.abs(v)) >= 10 else (lambda x: f"{x:.3f}")
+    fmt = (lambda x: f"{x:.0f}") if np.all(v == np.round(v)) else (lambda x: f"{x:.3f}")  # counts: whole numbers
     return f"{fmt(np.median(v))} [{fmt(np.percentile(v, 10))}, {fmt(np.percentile(v, 90))}]"
 
 
