@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from .perception.fixtures import DATA_DIR, XYZ_RANGE_M, Frame, fixture_name, save_fixture
+from .sim.single import only
 
 TASK_ENV_IDS = {"OpenCabinetDrawer": "OpenCabinetDrawer-v0", "OpenCabinetDoor": "OpenCabinetDoor-v0",
                 "PushChair": "PushChair-v0", "MoveBucket": "MoveBucket-v0"}
@@ -190,14 +191,14 @@ class CabinetTruth:
         from .sim.objects.partnet import handle_truth, read_urdf
 
         u = env.unwrapped
-        rot = pose_matrix(u.target_link._objs[0].entity_pose)[:3, :3]
+        rot = pose_matrix(only(u.target_link).entity_pose)[:3, :3]
         normal = rot.T @ np.array([-1.0, 0.0, 0.0])
         h = handle_truth(read_urdf(entry.urdf), u.target_link.name, entry.scale, HANDLE_SURFACE_SAMPLES,
                          front_normal=normal)
         return cls(env, h.centroid, h.surface, h.bounds, h.front_centre, normal, "real", None)
 
     def link_pose(self) -> np.ndarray:
-        return pose_matrix(self.env.unwrapped.target_link._objs[0].entity_pose)
+        return pose_matrix(only(self.env.unwrapped.target_link).entity_pose)
 
     def handle_pose(self, link_pose: np.ndarray) -> np.ndarray:
         """The handle's frame: the link's orientation, origin at the handle centroid (the
@@ -343,10 +344,10 @@ def chair_truth(env) -> dict:
     out = {"robot_qpos": u.robot_qpos(), "chair_root_pose": root,
            "chair_centre": np.array([root[0, 3], root[1, 3], 0.0]),
            "chair_heading": np.float64(u.chair_front_yaw()), "chair_qpos": u.chair_qpos(),
-           "seat_pose": pose_matrix(u.seat_link._objs[0].entity_pose), "camera_poses": camera_poses(env)}
+           "seat_pose": pose_matrix(only(u.seat_link).entity_pose), "camera_poses": camera_poses(env)}
     back = u.chair_meta.get("backrest_link")
     if back in u.chair.links_map:
-        out["backrest_pose"] = pose_matrix(u.chair.links_map[back]._objs[0].entity_pose)
+        out["backrest_pose"] = pose_matrix(only(u.chair.links_map[back]).entity_pose)
     return out
 
 

@@ -17,6 +17,6 @@ def assert_random_actions_never_succeed(env, seed: int, levels: int) -> None:
 
 def assert_levels_draw_split_models(env, split_ids: set, levels: int = 60, min_distinct: int = 6) -> None:
     """The first ``levels`` level plans pick only models of the split, and at least ``min_distinct`` of them."""
-    seen = {env.unwrapped._plan_level(level)["entry"].model_id for level in range(levels)}
+    seen = {env.unwrapped._plan_level(level).entry.model_id for level in range(levels)}
     assert seen <= split_ids, seen - split_ids
     assert len(seen) >= min_distinct, seen

@@ -8,6 +8,7 @@ import az_manipulator  # noqa: F401
 from az_manipulator.obs_format import check_observation
 from az_manipulator.sim.objects import splits
 from az_manipulator.sim.objects.export import export_partnet
+from az_manipulator.sim.single import only
 
 pytestmark = pytest.mark.sim
 
@@ -97,7 +98,7 @@ def test_every_object_builds_and_settles():
                 env = gym.make(env_id, split=split, model_id=entry.model_id, obs_mode="agent")
                 try:
                     env.reset(seed=0)
-                    art = env.unwrapped.cabinet._objs[0]
+                    art = only(env.unwrapped.cabinet)
                     q0 = art.get_qpos().copy()
                     for _ in range(20):
                         env.step(np.zeros(13, np.float32))

@@ -8,6 +8,7 @@ from task_checks import assert_random_actions_never_succeed
 from az_manipulator import obs_format
 from az_manipulator.sim import contract as C
 from az_manipulator.sim.objects import splits
+from az_manipulator.sim.single import only
 
 pytestmark = pytest.mark.sim
 TASKS = ["OpenCabinetDrawer-v0", "OpenCabinetDoor-v0"]
@@ -60,26 +61,26 @@ def test_start_distribution_and_joint_dynamics_over_levels(drawer_state_env):
     u = drawer_state_env.unwrapped
     for level in range(300):
         plan = u._plan_level(level)
-        rel = np.asarray(plan["robot_xy"]) - np.asarray(C.CABINET_ROBOT_CENTER)
+        rel = np.asarray(plan.robot_xy) - np.asarray(C.CABINET_ROBOT_CENTER)
         d = np.linalg.norm(rel)
         t = np.arctan2(rel[1], rel[0]) % (2 * np.pi)
         assert 1.6 <= d <= 1.8
         assert 0.9 * np.pi - 1e-9 <= t <= 1.1 * np.pi + 1e-9
-        yaw_err = (plan["robot_yaw"] - (t - np.pi) + np.pi) % (2 * np.pi) - np.pi
+        yaw_err = (plan.robot_yaw - (t - np.pi) + np.pi) % (2 * np.pi) - np.pi
         assert abs(yaw_err) <= 0.05 * np.pi + 1e-9
-        assert np.all((plan["joint_friction"] >= 0.05) & (plan["joint_friction"] <= 0.15))
-        assert np.all((plan["joint_damping"] >= 5) & (plan["joint_damping"] <= 20))
+        assert np.all((plan.joint_friction >= 0.05) & (plan.joint_friction <= 0.15))
+        assert np.all((plan.joint_damping >= 5) & (plan.joint_damping <= 20))
     # the real joints carry the drawn values
     drawer_state_env.reset(seed=7)
     for j in u.cabinet.get_active_joints():
-        pj = j._objs[0]
+        pj = only(j)
         assert 0.05 <= pj.friction <= 0.15 and 5 <= pj.damping <= 20
         assert pj.stiffness == 0
 
 
 def test_every_joint_starts_at_lower_limit(drawer_state_env):
     drawer_state_env.reset(seed=11)
-    art = drawer_state_env.unwrapped.cabinet._objs[0]
+    art = only(drawer_state_env.unwrapped.cabinet)
     lows = np.array([j.limit[0][0] for j in art.get_active_joints()])
     assert np.allclose(art.get_qpos(), lows, atol=1e-6)
 
@@ -170,14 +171,14 @@ def test_same_level_same_episode():
         a_obs, a_info = env.reset(seed=17)
         a_q = env.unwrapped.robot_qpos()
         a_limits = env.unwrapped.target_limits.copy()
-        a_fric = [j._objs[0].friction for j in env.unwrapped.cabinet.get_active_joints()]
+        a_fric = [only(j).friction for j in env.unwrapped.cabinet.get_active_joints()]
         env.reset(seed=3)
         b_obs, b_info = env.reset(seed=17)
         assert a_info["model_id"] == b_info["model_id"] and a_info["target_index"] == b_info["target_index"]
         assert np.array_equal(a_obs["agent"], b_obs["agent"])
         assert np.array_equal(a_q, env.unwrapped.robot_qpos())
         assert np.array_equal(a_limits, env.unwrapped.target_limits)
-        assert a_fric == [j._objs[0].friction for j in env.unwrapped.cabinet.get_active_joints()]
+        assert a_fric == [only(j).friction for j in env.unwrapped.cabinet.get_active_joints()]
     finally:
         env.close()
 

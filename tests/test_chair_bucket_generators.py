@@ -7,6 +7,7 @@ from az_manipulator.sim.objects.bucket import GRIPPER_OPENING, generate_bucket, 
 from az_manipulator.sim.objects.chair import generate_chair, link_poses, spec_bounds
 from az_manipulator.sim.objects.export import export_partnet
 from az_manipulator.sim.objects.spec import Cylinder, Sphere
+from az_manipulator.sim.single import only
 
 ALL_CHAIRS = reg.chair_models("train") + reg.chair_models("test")
 ALL_BUCKETS = reg.bucket_models("train") + reg.bucket_models("test")
@@ -168,11 +169,11 @@ def _build(scene, spec, name, xy, friction=0.0, damping=0.0):
     jd = {j.name: 10.0 if j.name == seat else damping for j in spec.movable_joints()}
     art = build_articulation(scene, spec, name, fix_root=False)
     for j in art.get_active_joints():  # the builders apply no joint friction: set it here, as the tasks do
-        j._objs[0].set_friction(jf[j.name])
-        j._objs[0].set_drive_properties(0.0, jd[j.name])
-    a = art._objs[0]
+        only(j).set_friction(jf[j.name])
+        only(j).set_drive_properties(0.0, jd[j.name])
+    a = only(art)
     start = spec.meta.get("initial_qpos", {})
-    lows = [j._objs[0].limit[0][0] for j in art.get_active_joints()]
+    lows = [only(j).limit[0][0] for j in art.get_active_joints()]
     a.set_qpos(np.array([start.get(j.name, lo if np.isfinite(lo) else 0.0)
                          for j, lo in zip(art.get_active_joints(), lows)]))
     a.set_root_pose(sapien.Pose([xy[0], xy[1], -spec_bounds(spec)[0][2]]))
@@ -186,7 +187,7 @@ def _ball(scene, name, p):
     b = scene.create_actor_builder()
     b.add_sphere_collision(radius=0.05, density=1000, material=physx.PhysxMaterial(0.5, 0.5, 0.0))
     b.initial_pose = sapien.Pose(p)
-    return b.build(name=name)._objs[0]
+    return only(b.build(name=name))
 
 
 def _tilt_deg(pose):

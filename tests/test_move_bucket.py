@@ -13,6 +13,7 @@ from az_manipulator.sim.objects.export import export_partnet
 from az_manipulator.sim.tasks.move_bucket import MoveBucketEnv
 from az_manipulator.sim.objects.loading import articulation_bounds, link_local_bounds
 from az_manipulator.sim.tasks.push_chair import wrap_angle
+from az_manipulator.sim.single import only
 
 pytestmark = pytest.mark.sim
 ENV_ID = "MoveBucket-v0"
@@ -56,14 +57,14 @@ def test_action_agent_and_start_height(env):
 def test_platform_ball_and_handle_follow_the_contract(env):
     u = env.unwrapped
     env.reset(seed=0)
-    shape = u.platform._objs[0].find_component_by_type(sapien.physx.PhysxRigidStaticComponent).get_collision_shapes()[0]
-    assert np.allclose(shape.half_size, [0.3, 0.3, 0.1]) and np.allclose(u.platform._objs[0].pose.p, 0)
-    ball = u.ball._objs[0].find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
+    shape = only(u.platform).find_component_by_type(sapien.physx.PhysxRigidStaticComponent).get_collision_shapes()[0]
+    assert np.allclose(shape.half_size, [0.3, 0.3, 0.1]) and np.allclose(only(u.platform).pose.p, 0)
+    ball = only(u.ball).find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
     (sphere,) = ball.get_collision_shapes()
     assert sphere.radius == pytest.approx(0.05)
     assert ball.mass == pytest.approx(1000 * 4 / 3 * np.pi * 0.05 ** 3, rel=1e-3)
     (joint,) = u.bucket.get_active_joints()
-    lo, hi = joint._objs[0].limit[0]
+    lo, hi = only(joint).limit[0]
     natural = u.bucket_meta["handle_natural_range"]
     span = natural[1] - natural[0]
     assert (lo, hi) == pytest.approx((natural[0] + 0.1 * span, natural[1] - 0.1 * span), abs=1e-5)
@@ -75,14 +76,14 @@ def test_start_distribution_over_levels(env):
     u = env.unwrapped
     for level in range(400):
         plan = u._plan_level(level)
-        bucket = np.asarray(plan["bucket_xy"])
+        bucket = np.asarray(plan.bucket_xy)
         assert 0.8 <= np.linalg.norm(bucket) <= 1.2
-        assert -np.pi <= plan["bucket_yaw"] <= np.pi
-        rel = np.asarray(plan["robot_xy"]) - bucket
+        assert -np.pi <= plan.bucket_yaw <= np.pi
+        rel = np.asarray(plan.robot_xy) - bucket
         assert 0.6 <= np.linalg.norm(rel) <= 0.8
         target_to_bucket = np.arctan2(bucket[1], bucket[0])  # the robot stands beyond the bucket
         assert _angle(np.arctan2(rel[1], rel[0]), target_to_bucket) <= 0.4 * np.pi + 1e-9
-        assert _angle(plan["robot_yaw"], np.arctan2(-rel[1], -rel[0])) <= 0.05 * np.pi + 1e-9
+        assert _angle(plan.robot_yaw, np.arctan2(-rel[1], -rel[0])) <= 0.05 * np.pi + 1e-9
 
 
 @pytest.mark.parametrize("level", [2, 9])
@@ -91,14 +92,14 @@ def test_reset_settles_the_ball_in_the_bucket_with_the_robot_still(env, level):
     _, info = env.reset(seed=level)
     plan = u._plan
     pose = u.bucket_pose()
-    assert np.allclose(pose.p[:2], plan["bucket_xy"], atol=5e-3)
+    assert np.allclose(pose.p[:2], plan.bucket_xy, atol=5e-3)
     assert abs(articulation_bounds(u.bucket)[0][2]) < 3e-3  # on the floor
     assert info["ball_in_bucket"] and info["bucket_standing"] and info["bucket_static"]
     local = (pose.inv() * sapien.Pose(u.ball_position())).p
     assert local[2] == pytest.approx(u.bucket_meta["floor_height"] + 0.05, abs=5e-3)  # resting on the floor
     assert 25 <= u.settle_steps < 500
     q = u.robot_qpos()
-    assert np.allclose(q[:2], plan["robot_xy"], atol=1e-6) and q[2] == pytest.approx(plan["robot_yaw"], abs=1e-6)
+    assert np.allclose(q[:2], plan.robot_xy, atol=1e-6) and q[2] == pytest.approx(plan.robot_yaw, abs=1e-6)
     ball0 = u.ball_position()
     for _ in range(10):
         _, _, _, _, info = env.step(np.zeros(22, np.float32))
@@ -221,7 +222,7 @@ def test_partnet_folder_route(tmp_path):
         lo, hi = link_local_bounds(u.body_link)
         assert np.sort(hi - lo) == pytest.approx(np.sort(np.subtract(*ref["body_bbox"][::-1])), abs=2e-3)
         (joint,) = u.bucket.get_active_joints()
-        assert joint._objs[0].limit[0] == pytest.approx([-0.4 * np.pi, 0.4 * np.pi], abs=1e-5)
+        assert only(joint).limit[0] == pytest.approx([-0.4 * np.pi, 0.4 * np.pi], abs=1e-5)
     finally:
         e.close()
 

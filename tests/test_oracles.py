@@ -13,6 +13,7 @@ from az_manipulator.sim.oracles.cabinet import CabinetOracle, cabinet_spec
 from az_manipulator.sim.oracles.handle_grasp import PAD_REAR_Z, PAD_TIP_Z, front_face_x, handle_grasps, handle_parts
 from az_manipulator.sim.oracles.joint_motion import joint_displacement
 from az_manipulator.sim.oracles.tracking import CoordinatedTracker, finger_action, gain_vector
+from az_manipulator.sim.single import only
 
 ROOT = Path(__file__).resolve().parent.parent
 GRASP_ARGS = dict(finger_clearance=0.012, hook_clearance=0.004, tip_clearance=0.002)
@@ -147,7 +148,7 @@ def test_drake_fk_matches_simulator_tcp(task):
     _, env, oracle = task
     env.reset(seed=3)
     u = env.unwrapped
-    tcp = u.agent.robot.links_map[tcp_link("right")]._objs[0]
+    tcp = only(u.agent.robot.links_map[tcp_link("right")])
     rng = np.random.default_rng(0)
     worst_pos = worst_rot = 0.0
     for _ in range(30):
@@ -158,5 +159,5 @@ def test_drake_fk_matches_simulator_tcp(task):
         S = tcp.entity_pose.to_transformation_matrix()
         worst_pos = max(worst_pos, float(np.linalg.norm(X[:3, 3] - S[:3, 3])))
         worst_rot = max(worst_rot, oracle_cabinet.rotation_angle(X[:3, :3], S[:3, :3]))
-    assert u.robot_qpos()[3] > 0.3 and abs(u.robot_qpos()[2] - u._plan["robot_yaw"]) > 0.05
+    assert u.robot_qpos()[3] > 0.3 and abs(u.robot_qpos()[2] - u._plan.robot_yaw) > 0.05
     assert worst_pos < 1e-4 and worst_rot < 1e-3, (worst_pos, worst_rot)

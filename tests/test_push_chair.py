@@ -13,6 +13,7 @@ from az_manipulator.sim.objects.chair import generate_chair
 from az_manipulator.sim.objects.export import export_partnet
 from az_manipulator.sim.objects.loading import articulation_bounds
 from az_manipulator.sim.tasks.push_chair import PushChairEnv, wrap_angle
+from az_manipulator.sim.single import only
 
 pytestmark = pytest.mark.sim
 ENV_ID = "PushChair-v0"
@@ -54,19 +55,19 @@ def test_start_distribution_over_levels(env):
     u = env.unwrapped
     for level in range(400):
         plan = u._plan_level(level)
-        chair = np.asarray(plan["chair_xy"])
+        chair = np.asarray(plan.chair_xy)
         assert 0.8 <= np.linalg.norm(chair) <= 1.2
         to_target = np.arctan2(-chair[1], -chair[0])
-        assert _angle(plan["chair_front_yaw"], to_target) <= 0.4 * np.pi + 1e-9  # the seat looks at the target
-        rel = np.asarray(plan["robot_xy"]) - chair
+        assert _angle(plan.chair_front_yaw, to_target) <= 0.4 * np.pi + 1e-9  # the seat looks at the target
+        rel = np.asarray(plan.robot_xy) - chair
         assert 0.8 <= np.linalg.norm(rel) <= 1.2
-        back_yaw = plan["chair_front_yaw"] + np.pi  # the robot stands behind the backrest
+        back_yaw = plan.chair_front_yaw + np.pi  # the robot stands behind the backrest
         assert _angle(np.arctan2(rel[1], rel[0]), back_yaw) <= 0.2 * np.pi + 1e-9
         facing = np.arctan2(-rel[1], -rel[0])
-        assert _angle(plan["robot_yaw"], facing) <= 0.05 * np.pi + 1e-9
-        assert 0.05 <= plan["seat_friction"] <= 0.15 and 5 <= plan["seat_damping"] <= 15
-        assert np.all((plan["joint_friction"] >= 0) & (plan["joint_friction"] <= 0.1))
-        assert np.all((plan["joint_damping"] >= 0) & (plan["joint_damping"] <= 0.5))
+        assert _angle(plan.robot_yaw, facing) <= 0.05 * np.pi + 1e-9
+        assert 0.05 <= plan.seat_friction <= 0.15 and 5 <= plan.seat_damping <= 15
+        assert np.all((plan.joint_friction >= 0) & (plan.joint_friction <= 0.1))
+        assert np.all((plan.joint_damping >= 0) & (plan.joint_damping <= 0.5))
 
 
 @pytest.mark.parametrize("level", [1, 8])
@@ -75,14 +76,14 @@ def test_reset_puts_chair_robot_and_joints_where_the_plan_says(env, level):
     _, info = env.reset(seed=level)
     plan = u._plan
     pose = u.chair_pose()
-    assert np.allclose(pose.p[:2], plan["chair_xy"], atol=1e-5)
-    assert u.chair_front_yaw() == pytest.approx(plan["chair_front_yaw"], abs=1e-4)
+    assert np.allclose(pose.p[:2], plan.chair_xy, atol=1e-5)
+    assert u.chair_front_yaw() == pytest.approx(plan.chair_front_yaw, abs=1e-4)
     assert articulation_bounds(u.chair)[0][2] == pytest.approx(0.0, abs=1e-4)  # wheels on the floor
     assert info["chair_standing"] and info["tilt"] < 1e-3
     q = u.robot_qpos()
-    assert np.allclose(q[:2], plan["robot_xy"], atol=1e-6) and q[2] == pytest.approx(plan["robot_yaw"], abs=1e-6)
+    assert np.allclose(q[:2], plan.robot_xy, atol=1e-6) and q[2] == pytest.approx(plan.robot_yaw, abs=1e-6)
     for j in u.chair.get_active_joints():
-        pj = j._objs[0]
+        pj = only(j)
         if j.name == u.seat_joint_name:
             assert 0.05 <= pj.friction <= 0.15 and 5 <= pj.damping <= 15
         else:
@@ -156,11 +157,11 @@ def test_same_level_same_episode(env):
     u = env.unwrapped
     env.reset(seed=13)
     a = (u.model_id, u.chair_pose(), u.chair_qpos(), u.robot_qpos(),
-         [(j._objs[0].friction, j._objs[0].damping) for j in u.chair.get_active_joints()])
+         [(only(j).friction, only(j).damping) for j in u.chair.get_active_joints()])
     env.reset(seed=2)
     env.reset(seed=13)
     b = (u.model_id, u.chair_pose(), u.chair_qpos(), u.robot_qpos(),
-         [(j._objs[0].friction, j._objs[0].damping) for j in u.chair.get_active_joints()])
+         [(only(j).friction, only(j).damping) for j in u.chair.get_active_joints()])
     assert a[0] == b[0]
     assert np.array_equal(a[1].p, b[1].p) and np.array_equal(a[1].q, b[1].q)
     assert np.array_equal(a[2], b[2]) and np.array_equal(a[3], b[3]) and a[4] == b[4]
@@ -180,7 +181,7 @@ def test_levels_pick_models_of_the_split_and_a_fixed_model_sticks():
     try:
         _, info = e.reset(seed=5)
         assert info["model_id"] == "chair-train-007"
-        assert {e.unwrapped._plan_level(level)["load_key"] for level in range(20)} == {"chair-train-007"}
+        assert {e.unwrapped._plan_level(level).load_key for level in range(20)} == {"chair-train-007"}
     finally:
         e.close()
 
@@ -206,10 +207,10 @@ def test_partnet_folder_route(tmp_path):
         lo, hi = articulation_bounds(u.chair)
         assert hi[2] - lo[2] == pytest.approx(0.8 * spec.meta["height"], rel=0.01)  # contract scale 0.8
         assert lo[2] == pytest.approx(0.0, abs=1e-3)
-        assert u.chair_front_yaw() == pytest.approx(u._plan["chair_front_yaw"], abs=1e-3)
+        assert u.chair_front_yaw() == pytest.approx(u._plan.chair_front_yaw, abs=1e-3)
         assert u.seat_link.name != u.chair.links[0].name
         mu = [round(s.physical_material.static_friction, 4) for lk in u.chair.get_links()
-              for s in lk._objs[0].get_collision_shapes()]
+              for s in only(lk).get_collision_shapes()]
         assert mu.count(1.0) == 5 and set(mu) == {0.1, 1.0}  # five wheel contacts at friction 1
         for _ in range(10):
             _, _, _, _, info = e.step(np.zeros(22, np.float32))

@@ -16,6 +16,7 @@ import pytest
 import az_manipulator  # noqa: F401  (registers the -v0 ids)
 from az_manipulator.evaluation.episode import base_record, run_episode
 from az_manipulator.evaluation.policy_loading import PolicyFactory
+from az_manipulator.sim.single import only
 
 pytestmark = pytest.mark.sim
 
@@ -99,7 +100,7 @@ def test_random_and_extreme_actions_never_give_nan(task):
 
 
 def _inject_robot_nan(env):
-    art = env.unwrapped.agent.robot._objs[0]
+    art = only(env.unwrapped.agent.robot)
     qvel = art.get_qvel()
     qvel[4] = np.nan  # an arm joint
     art.set_qvel(qvel)

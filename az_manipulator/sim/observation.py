@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import sapien
+from .single import only
 
 
 @dataclass
@@ -27,13 +28,13 @@ class SegmentationIds:
 
 def link_entity_ids(links) -> np.ndarray:
     """Segmentation entity ids (channel 1) of ManiSkill Link objects (CPU sim: one object each)."""
-    return np.array([lk._objs[0].entity.per_scene_id for lk in links], dtype=np.uint32)
+    return np.array([only(lk).entity.per_scene_id for lk in links], dtype=np.uint32)
 
 
 def render_shape_ids(link, name_contains: str) -> np.ndarray:
     """Channel-0 ids of a link's visual shapes whose name contains ``name_contains``."""
     ids = []
-    entity = link._objs[0].entity
+    entity = only(link).entity
     for comp in entity.components:
         if isinstance(comp, sapien.render.RenderBodyComponent):
             for shape in comp.render_shapes:

@@ -6,6 +6,7 @@ import sapien
 import sapien.physx as physx
 
 from .spec import ArticulationSpec, Box, Cylinder, JointSpec, Part, Pose, Sphere
+from ..single import only
 
 # Collision group 2 bit shared by all links of one object: PhysX then skips contacts between
 # them (the cabinet contract: "collisions between the cabinet's moving links are ignored").
@@ -110,7 +111,7 @@ def build_articulation(scene, spec: ArticulationSpec, name: str, fix_root: bool,
         link_builders[lk.name] = lb
     art = builder.build(name=name, fix_root_link=fix_root)
     for j in art.get_active_joints():  # the builders apply joint damping only, never friction
-        j._objs[0].set_friction(joint_friction.get(j.name, 0.0))
+        only(j).set_friction(joint_friction.get(j.name, 0.0))
     if ignore_self_collision:
         ignore_self_collisions(art)
     return art

@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 import sapien
 import sapien.physx as physx
+from ..single import only
 
 
 # Exact collision bounds (ManiSkill's trimesh helper builds cylinders along z; SAPIEN's run along x)
@@ -40,7 +41,7 @@ def _component_bounds(component, frame: sapien.Pose) -> tuple[np.ndarray, np.nda
 
 
 def _physx_link(link):
-    return link._objs[0] if hasattr(link, "_objs") else link
+    return only(link) if hasattr(link, "_objs") else link
 
 
 def articulation_bounds(art) -> tuple[np.ndarray, np.ndarray]:

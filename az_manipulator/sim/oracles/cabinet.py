@@ -46,6 +46,7 @@ from ..objects import splits
 from .handle_grasp import HandleGrasp, handle_grasps
 from .joint_motion import LinkMotion, pose_matrix
 from .tracking import CoordinatedTracker, gain_vector
+from ..single import only
 
 TASK_KINDS = {"OpenCabinetDrawer-v0": "drawer", "OpenCabinetDoor-v0": "door"}
 SIDE = "right"
@@ -222,8 +223,8 @@ class CabinetOracle:
         spec = cabinet_spec(u.model_id)
         link = u.target_link.name
         self.grasps = handle_grasps(spec, link, g.finger_clearance_m, g.hook_clearance_m, g.tip_clearance_m)
-        self.motion = LinkMotion(u.target_joint, u.target_link._objs[0])
-        self._tcp_entity = u.agent.robot.links_map[tcp_link(SIDE)]._objs[0]
+        self.motion = LinkMotion(u.target_joint, only(u.target_link))
+        self._tcp_entity = only(u.agent.robot.links_map[tcp_link(SIDE)])
         self.limits = np.asarray(u.target_limits, float)
         self.plan = _Plan()
         self._last_tcp = None

@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 
 import az_manipulator  # noqa: F401  (registers the tasks)
+from ..single import only
 
 
 
@@ -36,9 +37,9 @@ def contact_filter_problem(unwrapped) -> str | None:
     """Why the robot could not touch the cabinet, or None. SAPIEN skips contacts between two
     shapes that share a bit of collision group 2; ManiSkill's ``disable_self_collisions`` puts
     bit 29 on every robot link, so an object that uses bit 29 too is never touched."""
-    robot = {b for link in unwrapped.agent.robot.get_links() for s in link._objs[0].collision_shapes
+    robot = {b for link in unwrapped.agent.robot.get_links() for s in only(link).collision_shapes
              for b in range(32) if s.collision_groups[2] >> b & 1}
-    cabinet = {b for link in unwrapped.cabinet.get_links() for s in link._objs[0].collision_shapes
+    cabinet = {b for link in unwrapped.cabinet.get_links() for s in only(link).collision_shapes
                for b in range(32) if s.collision_groups[2] >> b & 1}
     shared = sorted(robot & cabinet)
     if not shared:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import sapien.physx as physx
+from ..single import only
 
 
 def _box(half: np.ndarray, n: int, rng) -> np.ndarray:
@@ -58,7 +59,7 @@ class SurfaceSampler:
         rng = np.random.default_rng(seed)
         self.links, self.local = [], []
         for link in articulation.get_links():
-            comp = link._objs[0]
+            comp = only(link)
             parts = []
             for shape in comp.get_collision_shapes():
                 if isinstance(shape, physx.PhysxCollisionShapePlane):

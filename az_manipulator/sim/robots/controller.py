@@ -15,6 +15,7 @@ from gymnasium import spaces
 from mani_skill.agents.controllers.base_controller import BaseController, ControllerConfig
 
 from .. import contract as C
+from ..single import only
 
 
 def lowpass_alpha(cutoff_hz: float, sample_hz: float) -> float:
@@ -63,8 +64,8 @@ class ChallengeController(BaseController):
         self._scale = joint_scales(names)
         self._offset = joint_offsets(names)
         self._is_finger = np.array(["finger" in n for n in names])
-        self._art = self.articulation._objs[0]  # CPU sim: one physx articulation
-        self._pjoints = [j._objs[0] for j in self.joints]
+        self._art = only(self.articulation)
+        self._pjoints = [only(j) for j in self.joints]
         active = [j.name for j in self.articulation.get_active_joints()]  # unprefixed names, physx order
         self._qidx = np.array([active.index(n) for n in names])
         self._ix, self._iy, self._iyaw = (names.index(n) for n in

@@ -8,6 +8,7 @@ gives the same episode whatever happened before. Success flags must hold for
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,7 @@ from ..objects.partnet import ModelError, find_urdf
 from ..objects.sources import PROCEDURAL, RealModel, check_objects, check_scale, describe_objects, real_models
 from ..observation import SegmentationIds, capture_pointcloud, link_entity_ids
 from ..robots.mobile_panda import CAMERA_MOUNT_LINK, agent_uid, camera_local_pose
+from ..single import only
 
 OBS_MODES = ("pointcloud", "agent")
 SPLITS = ("train", "test")
@@ -35,6 +37,16 @@ ROBOT_GROUND_BIT = 30  # collision group 2 bit shared by robot links and the gro
 FINGERTIP_OFFSET = np.array([0.0, 0.0, 0.045])  # finger link frame -> middle of the finger pad
 LEVEL_SEED_LIMIT = 2**31  # an unseeded reset draws its level from [0, this)
 FLOAT32_MAX = float(np.finfo(np.float32).max)  # a state beyond this cannot be observed as float32
+
+
+@dataclass(frozen=True, eq=False)
+class LevelPlan:
+    """What a level decides, drawn before the scene is touched (each task extends it with its
+    object's placement and joint dynamics)."""
+    entry: object  # the model: a procedural split entry or a RealModel
+    load_key: object  # levels with equal keys can share a loaded scene
+    robot_xy: np.ndarray  # base start position, world frame (m)
+    robot_yaw: float  # base start heading, world frame (rad)
 
 
 class ChallengeEnv(BaseEnv):
@@ -55,7 +67,7 @@ class ChallengeEnv(BaseEnv):
         robot = agent_uid(self.arms, robot_visual)  # checks robot_visual
         self.robot_visual = robot_visual
         self.level: int | None = None
-        self._plan: dict | None = None
+        self._plan: LevelPlan | None = None
         self._loaded_key = None
         self._hold = 0
         self._flags: dict[str, bool] = {}
@@ -133,7 +145,7 @@ class ChallengeEnv(BaseEnv):
         return self.split if self.objects == PROCEDURAL else describe_objects(self.objects)
 
     # ------------------------------------------------------------------ levels
-    def _plan_level(self, level: int, model_id: str | None = None) -> dict:
+    def _plan_level(self, level: int, model_id: str | None = None) -> LevelPlan:
         """Everything the level decides (on ``model_id`` if given, else on the env's fixed model or
         the level's draw). Pure in its arguments and the env's fixed model."""
         if model_id is not None:
@@ -142,7 +154,7 @@ class ChallengeEnv(BaseEnv):
                 raise ValueError(f"unknown model_id {model_id!r} in reset options; valid: {valid}")
         else:
             model_id = self.fixed_model_id
-        return self._task_plan(np.random.default_rng(level), level, model_id)
+        return self._task_plan(np.random.default_rng(level), model_id)
 
     def reset(self, seed=None, options=None):
         """``reset(seed=level)`` plays that level and seeds ``np_random`` with it (gymnasium's
@@ -169,7 +181,7 @@ class ChallengeEnv(BaseEnv):
             if not self._constructing or model_id is not None or self.fixed_model_id is not None:
                 raise
             plan = self._first_servable_plan(level)
-        if plan["load_key"] != self._loaded_key or self._unstable_reason is not None or self.REBUILD_ON_RESET:
+        if plan.load_key != self._loaded_key or self._unstable_reason is not None or self.REBUILD_ON_RESET:
             options["reconfigure"] = True
         if options.get("reconfigure"):
             self._load_poses = None
@@ -180,7 +192,7 @@ class ChallengeEnv(BaseEnv):
         return super().reset(seed=level, options=options)
 
     # ------------------------------------------------------------------ scene
-    def _first_servable_plan(self, level: int) -> dict:
+    def _first_servable_plan(self, level: int) -> LevelPlan:
         err = None
         for m in self.models:
             try:
@@ -200,13 +212,13 @@ class ChallengeEnv(BaseEnv):
         for link in self.agent.robot.get_links():
             link.set_collision_group_bit(group=2, bit_idx=ROBOT_GROUND_BIT, bit=1)
         self._task_load(self._plan)
-        self._loaded_key = self._plan["load_key"]
+        self._loaded_key = self._plan.load_key
         self.robot_ids = SegmentationIds(entity_ids=link_entity_ids(self.agent.robot.get_links()))
 
     def _initialize_episode(self, env_idx, options):
         self._restore_load_poses()
         plan = self._plan
-        qpos = self.agent.start_qpos(plan["robot_xy"], plan["robot_yaw"], C.START_HEIGHT[self.TASK])
+        qpos = self.agent.start_qpos(plan.robot_xy, plan.robot_yaw, C.START_HEIGHT[self.TASK])
         self._set_robot_qpos(qpos)
         self._task_initialize(plan)
         self._hold = 0
@@ -216,7 +228,7 @@ class ChallengeEnv(BaseEnv):
         self._refresh_link_poses()
 
     def _set_robot_qpos(self, qpos_action_order: np.ndarray):
-        art = self.agent.robot._objs[0]
+        art = only(self.agent.robot)
         names = self._robot_joint_names()
         q = np.zeros(len(names))
         for name, v in zip(self.agent.joint_names, qpos_action_order):
@@ -360,10 +372,10 @@ class ChallengeEnv(BaseEnv):
         return {"render_modes": modes, "render_fps": C.POLICY_FREQ}
 
     def agent_vector(self) -> np.ndarray:
-        art = self.agent.robot._objs[0]
+        art = only(self.agent.robot)
         names = self._robot_joint_names()
         qpos, qvel = art.get_qpos(), art.get_qvel()
-        links = {name: lk._objs[0] for name, lk in self.agent.robot.links_map.items()}
+        links = {name: only(lk) for name, lk in self.agent.robot.links_map.items()}
         parts = []
         sides = ["right"] if self.arms == "single" else ["right", "left"]
         for s in sides:
@@ -387,19 +399,19 @@ class ChallengeEnv(BaseEnv):
     # ------------------------------------------------------------------ privileged access
     def robot_qpos(self) -> np.ndarray:
         """Robot joints in action order (privileged: for tests and oracles only)."""
-        art = self.agent.robot._objs[0]
+        art = only(self.agent.robot)
         names = self._robot_joint_names()
         return art.get_qpos()[[names.index(n) for n in self.agent.joint_names]].astype(np.float64)
 
     # ------------------------------------------------------------------ task hooks
-    def _task_plan(self, rng: np.random.Generator, level: int, model_id: str | None) -> dict:
+    def _task_plan(self, rng: np.random.Generator, model_id: str | None) -> LevelPlan:
         """The level's plan on model ``model_id`` (``None``: the level draws it, see :func:`plan_model`)."""
         raise NotImplementedError
 
-    def _task_load(self, plan: dict) -> None:
+    def _task_load(self, plan: LevelPlan) -> None:
         raise NotImplementedError
 
-    def _task_initialize(self, plan: dict) -> None:
+    def _task_initialize(self, plan: LevelPlan) -> None:
         raise NotImplementedError
 
     def _task_tracked_poses(self) -> dict:
@@ -450,7 +462,7 @@ def is_static(prev: sapien.Pose, now: sapien.Pose, max_v: float, max_ang_v: floa
 
 
 def link_pose(link) -> sapien.Pose:
-    return link._objs[0].entity_pose
+    return only(link).entity_pose
 
 
 def check_model_args(split, model_id, models, what: str, source: str | None = None) -> None:

@@ -21,6 +21,8 @@ are at rest, at least 25 steps (the original's count) and at most 1 s.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import sapien
 import sapien.physx as physx
@@ -32,9 +34,9 @@ from ..objects.builder import build_articulation, ignore_self_collisions
 from ..objects.loading import articulation_bounds, link_local_bounds, link_world_bounds, read_folder_meta
 from ..objects.partnet import build_model, print_progress, read_urdf
 from ..objects.sources import RealModel
-from .base import ChallengeEnv, is_static, link_pose
-from .base import plan_model
+from .base import ChallengeEnv, LevelPlan, is_static, link_pose, plan_model
 from .push_chair import tilt_of, wrap_angle, yaw_quat
+from ..single import only
 
 # ms1-tasks.md, MoveBucket
 PLATFORM_HALF_SIZE = (0.3, 0.3, 0.1)
@@ -60,8 +62,15 @@ SETTLE_STILL_STEPS = 10
 SETTLE_SPEED = 1e-3  # m/s, ball and bucket
 
 
+@dataclass(frozen=True, eq=False)
+class BucketPlan(LevelPlan):
+    bucket_xy: np.ndarray  # bucket root position, world frame (m)
+    bucket_yaw: float  # bucket root heading (rad)
+    bucket_to_target_theta: float  # direction from the target to the bucket (rad), the original's name
+
+
 def _rigid(actor):
-    return actor._objs[0].find_component_by_type(physx.PhysxRigidDynamicComponent)
+    return only(actor).find_component_by_type(physx.PhysxRigidDynamicComponent)
 
 
 class MoveBucketEnv(ChallengeEnv):
@@ -75,7 +84,7 @@ class MoveBucketEnv(ChallengeEnv):
         super().__init__(*args, **kwargs)
 
     # ------------------------------------------------------------------ levels
-    def _task_plan(self, rng, level, model_id):
+    def _task_plan(self, rng, model_id) -> BucketPlan:
         entry, load_key = plan_model(rng, self.models, model_id)
         d = rng.uniform(*BUCKET_TARGET_DIST)
         theta = rng.uniform(-np.pi, np.pi)  # direction target -> bucket
@@ -85,12 +94,12 @@ class MoveBucketEnv(ChallengeEnv):
         phi = theta + rng.uniform(-ROBOT_ANGLE_NOISE, ROBOT_ANGLE_NOISE)  # beyond the bucket, away from the target
         robot_xy = bucket_xy + r * np.array([np.cos(phi), np.sin(phi)])
         robot_yaw = phi - np.pi + rng.uniform(-ROBOT_YAW_NOISE, ROBOT_YAW_NOISE)  # facing the bucket
-        return dict(entry=entry, load_key=load_key, bucket_xy=bucket_xy, bucket_yaw=float(bucket_yaw),
-                    bucket_to_target_theta=float(theta), robot_xy=robot_xy, robot_yaw=wrap_angle(robot_yaw))
+        return BucketPlan(entry=entry, load_key=load_key, robot_xy=robot_xy, robot_yaw=wrap_angle(robot_yaw),
+                          bucket_xy=bucket_xy, bucket_yaw=float(bucket_yaw), bucket_to_target_theta=float(theta))
 
     # ------------------------------------------------------------------ scene
-    def _task_load(self, plan):
-        entry = plan["entry"]
+    def _task_load(self, plan: BucketPlan):
+        entry = plan.entry
         self.is_real = isinstance(entry, RealModel)
         if self.is_real:
             model = read_urdf(entry.urdf)
@@ -119,7 +128,7 @@ class MoveBucketEnv(ChallengeEnv):
     def _shrink_handle_range(self):
         self.handle_limits = []
         for j in self.bucket.get_active_joints():
-            pj = j._objs[0]
+            pj = only(j)
             lo, hi = np.asarray(pj.get_limit(), float)[0]
             if np.isfinite(lo) and np.isfinite(hi):
                 v = HANDLE_RANGE_SHRINK * (hi - lo)
@@ -148,20 +157,20 @@ class MoveBucketEnv(ChallengeEnv):
     # ------------------------------------------------------------------ reset
     REBUILD_ON_RESET = True  # _settle() steps the physics: a reused scene would settle differently
 
-    def _task_initialize(self, plan):
-        art = self.bucket._objs[0]
+    def _task_initialize(self, plan: BucketPlan):
+        art = only(self.bucket)
         art.set_qpos(np.array([lo for lo, _ in self.handle_limits]))  # handle at its (shrunk) lower limit
         art.set_qvel(np.zeros(art.dof))
         self._place_bucket(plan)
         self.set_ball_position(self._ball_drop_point())
         self.settle_steps = self._settle()
-        qpos = self.agent.start_qpos(plan["robot_xy"], plan["robot_yaw"], C.START_HEIGHT[self.TASK])
+        qpos = self.agent.start_qpos(plan.robot_xy, plan.robot_yaw, C.START_HEIGHT[self.TASK])
         self._set_robot_qpos(qpos)  # the robot ends exactly on its start pose
 
-    def _place_bucket(self, plan):
+    def _place_bucket(self, plan: BucketPlan):
         """Random yaw, root at ``bucket_xy``, lowest collision point on the floor."""
-        art = self.bucket._objs[0]
-        art.set_root_pose(sapien.Pose([*plan["bucket_xy"], 0.0], yaw_quat(plan["bucket_yaw"])))
+        art = only(self.bucket)
+        art.set_root_pose(sapien.Pose([*plan.bucket_xy, 0.0], yaw_quat(plan.bucket_yaw)))
         lo, _ = articulation_bounds(self.bucket)
         root = art.get_root_pose()
         art.set_root_pose(sapien.Pose(root.p - np.array([0.0, 0.0, lo[2]]), root.q))
@@ -174,7 +183,7 @@ class MoveBucketEnv(ChallengeEnv):
         ball starts inside the body, one radius below the body's top, over the body's centre."""
         if not self.is_real:
             top = articulation_bounds(self.bucket)[1][2]
-            root = self.bucket._objs[0].get_root_pose().p
+            root = only(self.bucket).get_root_pose().p
             return np.array([root[0], root[1], top + BALL_RADIUS])
         lo, hi = link_world_bounds(self.body_link)
         centre = (lo + hi) / 2
@@ -183,7 +192,7 @@ class MoveBucketEnv(ChallengeEnv):
     def _settle(self) -> int:
         """Run the physics until ball and bucket rest; the robot's drives hold it still meanwhile."""
         self.agent.controller.reset()  # zero velocity targets (not the last episode's)
-        art, ball = self.bucket._objs[0], _rigid(self.ball)
+        art, ball = only(self.bucket), _rigid(self.ball)
         still = 0
         for step in range(1, SETTLE_MAX_STEPS + 1):
             self.scene.step()
@@ -225,7 +234,7 @@ class MoveBucketEnv(ChallengeEnv):
 
     def set_bucket_pose(self, pose: sapien.Pose) -> None:
         """Teleport the bucket's root (at rest); the static check starts from the new pose."""
-        art = self.bucket._objs[0]
+        art = only(self.bucket)
         art.set_root_pose(pose)
         art.set_root_linear_velocity(np.zeros(3))
         art.set_root_angular_velocity(np.zeros(3))
@@ -233,14 +242,14 @@ class MoveBucketEnv(ChallengeEnv):
         self._prev_poses = self._task_tracked_poses()
 
     def ball_position(self) -> np.ndarray:
-        return np.asarray(self.ball._objs[0].pose.p, float)
+        return np.asarray(only(self.ball).pose.p, float)
 
     def set_ball_position(self, p) -> None:
         """Put the ball's centre at ``p`` (world), at rest."""
-        self.ball._objs[0].pose = sapien.Pose(np.asarray(p, float))
+        only(self.ball).pose = sapien.Pose(np.asarray(p, float))
         body = _rigid(self.ball)
         body.linear_velocity = np.zeros(3)
         body.angular_velocity = np.zeros(3)
 
     def handle_qpos(self) -> np.ndarray:
-        return np.asarray(self.bucket._objs[0].get_qpos(), float)
+        return np.asarray(only(self.bucket).get_qpos(), float)

@@ -8,6 +8,8 @@ ignored. Success: target joint >= lower + 0.9 (upper - lower) and the target lin
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import sapien
 
@@ -19,10 +21,20 @@ from ..objects.loading import articulation_bounds
 from ..objects.partnet import DOOR_JOINTS, DRAWER_JOINTS, NoTargetError, build_model, print_progress, read_urdf, require_targets
 from ..objects.sources import RealModel
 from ..observation import SegmentationIds, link_entity_ids, render_shape_ids
-from .base import ChallengeEnv, is_static, link_pose, plan_model
+from .base import ChallengeEnv, LevelPlan, is_static, link_pose, plan_model
+from ..single import only
 
 
 CABINET_DENSITY = 500.0  # kg/m^3 of real models (fixed root: it only weighs the moving links)
+JOINT_DRAWS = 16  # friction and damping values drawn per level: enough for any cabinet's joints
+
+
+@dataclass(frozen=True, eq=False)
+class CabinetPlan(LevelPlan):
+    real_targets: list[str] | None  # a real model's target links (URDF names); None for procedural ones
+    target_u: float  # in [0, 1): picks the target link once the model's targets are known
+    joint_friction: np.ndarray  # (JOINT_DRAWS,), joint k takes entry k % JOINT_DRAWS
+    joint_damping: np.ndarray  # (JOINT_DRAWS,)
 
 
 class OpenCabinetEnv(ChallengeEnv):
@@ -46,7 +58,7 @@ class OpenCabinetEnv(ChallengeEnv):
         super().__init__(*args, **kwargs)
 
     # ------------------------------------------------------------------ levels
-    def _task_plan(self, rng, level, model_id):
+    def _task_plan(self, rng, model_id) -> CabinetPlan:
         entry, load_key = plan_model(rng, self.models, model_id)
         # A real model without a target fails here, before the scene is touched.
         real_targets = self._real_targets(entry) if isinstance(entry, RealModel) else None
@@ -55,24 +67,23 @@ class OpenCabinetEnv(ChallengeEnv):
         t = rng.uniform(*C.CABINET_ROBOT_ANGLE)
         xy = np.asarray(C.CABINET_ROBOT_CENTER) + d * np.array([np.cos(t), np.sin(t)])
         yaw = t - np.pi + rng.uniform(-C.CABINET_ROBOT_YAW_NOISE, C.CABINET_ROBOT_YAW_NOISE)
-        # 16 draws per quantity: enough for any cabinet's joints, drawn in a fixed order.
-        friction = rng.uniform(*C.CABINET_JOINT_FRICTION, size=16)
-        damping = rng.uniform(*C.CABINET_JOINT_DAMPING, size=16)
-        return dict(entry=entry, load_key=load_key, real_targets=real_targets, target_u=target_u, robot_xy=xy, robot_yaw=float(yaw),
-                    joint_friction=friction, joint_damping=damping)
+        friction = rng.uniform(*C.CABINET_JOINT_FRICTION, size=JOINT_DRAWS)
+        damping = rng.uniform(*C.CABINET_JOINT_DAMPING, size=JOINT_DRAWS)
+        return CabinetPlan(entry=entry, load_key=load_key, robot_xy=xy, robot_yaw=float(yaw), real_targets=real_targets,
+                           target_u=target_u, joint_friction=friction, joint_damping=damping)
 
     # ------------------------------------------------------------------ scene
     def _real_targets(self, entry: RealModel) -> list[str]:
         return require_targets(read_urdf(entry.urdf), self.URDF_JOINT_TYPES, f"{self.KIND} with a handle")
 
-    def _task_load(self, plan):
-        entry = plan["entry"]
+    def _task_load(self, plan: CabinetPlan):
+        entry = plan.entry
         if isinstance(entry, RealModel):
             self.cabinet = build_model(self.scene, read_urdf(entry.urdf), "cabinet", entry.scale, True,
                                        density=CABINET_DENSITY, friction=C.CABINET_SURFACE_FRICTION,
                                        progress=print_progress)
             ignore_self_collisions(self.cabinet)  # the contract: the cabinet's links never collide
-            self.target_link_names = list(plan["real_targets"])
+            self.target_link_names = list(plan.real_targets)
         else:
             spec = splits.generate(entry)
             self.cabinet = build_articulation(self.scene, spec, "cabinet", fix_root=True)
@@ -80,24 +91,24 @@ class OpenCabinetEnv(ChallengeEnv):
         self.model_id = entry.model_id
         if not self.target_link_names:
             raise NoTargetError(f"cabinet {self.model_id} has no {self.KIND} with a handle")
-        self._active_joint_names = [j.name for j in self.cabinet._objs[0].get_active_joints()]
+        self._active_joint_names = [j.name for j in only(self.cabinet).get_active_joints()]
 
     def _stand_at_origin(self):
         """Bottom at z = 0, centred on the origin in xy, from the collision geometry at the current
         joint positions (a real model's frame is arbitrary). Runs after every reset: ManiSkill
         puts the root back on its initial pose when it resets the scene."""
-        root = self.cabinet._objs[0]
+        root = only(self.cabinet)
         root.set_root_pose(sapien.Pose())
         lo, hi = articulation_bounds(self.cabinet)
         shift = np.array([-(lo[0] + hi[0]) / 2, -(lo[1] + hi[1]) / 2, -lo[2]])
         root.set_root_pose(sapien.Pose(shift))
 
-    def _task_initialize(self, plan):
-        art = self.cabinet._objs[0]
+    def _task_initialize(self, plan: CabinetPlan):
+        art = only(self.cabinet)
         ms_joints = self.cabinet.get_active_joints()  # ManiSkill wrappers: unprefixed names, physx order
-        joints = [j._objs[0] for j in ms_joints]
+        joints = [only(j) for j in ms_joints]
         n = len(self.target_link_names)
-        idx = self.fixed_link_index if self.fixed_link_index is not None else min(int(plan["target_u"] * n), n - 1)
+        idx = self.fixed_link_index if self.fixed_link_index is not None else min(int(plan.target_u * n), n - 1)
         self.target_index = idx
         self.target_link = self.cabinet.links_map[self.target_link_names[idx]]
         self.target_qidx = next(k for k, j in enumerate(ms_joints) if j.child_link.name == self.target_link.name)
@@ -107,8 +118,8 @@ class OpenCabinetEnv(ChallengeEnv):
         art.set_qvel(np.zeros(len(joints)))
         self._stand_at_origin()
         for k, j in enumerate(joints):
-            j.set_friction(float(plan["joint_friction"][k % 16]))
-            j.set_drive_properties(0.0, float(plan["joint_damping"][k % 16]))
+            j.set_friction(float(plan.joint_friction[k % JOINT_DRAWS]))
+            j.set_drive_properties(0.0, float(plan.joint_damping[k % JOINT_DRAWS]))
         self.target_limits = np.array(self.target_joint.limit[0], dtype=float)
         self._masks = [
             SegmentationIds(shape_ids=render_shape_ids(self.target_link, "handle")),
@@ -118,7 +129,7 @@ class OpenCabinetEnv(ChallengeEnv):
 
     # ------------------------------------------------------------------ success
     def target_qpos(self) -> float:
-        return float(self.cabinet._objs[0].get_qpos()[self.target_qidx])
+        return float(only(self.cabinet).get_qpos()[self.target_qidx])
 
     def open_fraction(self) -> float:
         lo, hi = self.target_limits
@@ -142,7 +153,7 @@ class OpenCabinetEnv(ChallengeEnv):
     # ------------------------------------------------------------------ privileged access
     def set_target_qpos(self, value: float) -> None:
         """Test/oracle helper: put the target joint at ``value`` with zero velocity."""
-        art = self.cabinet._objs[0]
+        art = only(self.cabinet)
         q = art.get_qpos()
         q[self.target_qidx] = value
         art.set_qpos(q)

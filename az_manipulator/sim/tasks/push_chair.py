@@ -18,6 +18,8 @@ row, the chair in the middle) and we follow the original code for the yaw.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import sapien
 import sapien.physx as physx
@@ -28,7 +30,8 @@ from ..objects.chair import CHAIR_DENSITY, CHAIR_SCALE, CHAIR_SURFACE_FRICTION, 
 from ..objects.loading import articulation_bounds, read_folder_meta
 from ..objects.partnet import ModelError, build_model, print_progress, read_urdf
 from ..objects.sources import RealModel
-from .base import ChallengeEnv, is_static, link_pose, plan_model
+from .base import ChallengeEnv, LevelPlan, is_static, link_pose, plan_model
+from ..single import only
 
 # ms1-tasks.md, PushChair
 TARGET_RADIUS = 0.15
@@ -51,6 +54,16 @@ MAX_OTHER_JOINTS = 32
 # Collision group 2 bit shared by the links of the task object (29 is the robot's, 30 robot+ground).
 # PartNet-Mobility convention for real folders: the seat link's z axis points forward.
 PARTNET_SEAT_FRONT_AXIS = (0.0, 0.0, 1.0)
+
+
+@dataclass(frozen=True, eq=False)
+class ChairPlan(LevelPlan):
+    chair_xy: np.ndarray  # chair root position, world frame (m)
+    chair_front_yaw: float  # world yaw the seat faces (rad)
+    seat_friction: float  # seat swivel joint
+    seat_damping: float
+    joint_friction: np.ndarray  # (MAX_OTHER_JOINTS,) for the other joints, in the chair's joint order
+    joint_damping: np.ndarray  # (MAX_OTHER_JOINTS,)
 
 
 def yaw_of(v) -> float:
@@ -85,7 +98,7 @@ class PushChairEnv(ChallengeEnv):
         super().__init__(*args, **kwargs)
 
     # ------------------------------------------------------------------ levels
-    def _task_plan(self, rng, level, model_id):
+    def _task_plan(self, rng, model_id) -> ChairPlan:
         entry, load_key = plan_model(rng, self.models, model_id)
         d = rng.uniform(*CHAIR_TARGET_DIST)
         theta = rng.uniform(-np.pi, np.pi)  # direction target -> chair
@@ -95,16 +108,18 @@ class PushChairEnv(ChallengeEnv):
         phi = front_yaw + np.pi + rng.uniform(-ROBOT_ANGLE_NOISE, ROBOT_ANGLE_NOISE)  # behind the backrest
         robot_xy = chair_xy + r * np.array([np.cos(phi), np.sin(phi)])
         robot_yaw = phi - np.pi + rng.uniform(-ROBOT_YAW_NOISE, ROBOT_YAW_NOISE)  # facing the chair
-        return dict(entry=entry, load_key=load_key, chair_xy=chair_xy, chair_front_yaw=wrap_angle(front_yaw),
-                    robot_xy=robot_xy, robot_yaw=wrap_angle(robot_yaw),
-                    seat_friction=float(rng.uniform(*SEAT_JOINT_FRICTION)),
-                    seat_damping=float(rng.uniform(*SEAT_JOINT_DAMPING)),
-                    joint_friction=rng.uniform(*OTHER_JOINT_FRICTION, size=MAX_OTHER_JOINTS),
-                    joint_damping=rng.uniform(*OTHER_JOINT_DAMPING, size=MAX_OTHER_JOINTS))
+        # The joint dynamics are drawn in this order: seat friction, seat damping, others' friction, damping.
+        seat_friction = float(rng.uniform(*SEAT_JOINT_FRICTION))
+        seat_damping = float(rng.uniform(*SEAT_JOINT_DAMPING))
+        joint_friction = rng.uniform(*OTHER_JOINT_FRICTION, size=MAX_OTHER_JOINTS)
+        joint_damping = rng.uniform(*OTHER_JOINT_DAMPING, size=MAX_OTHER_JOINTS)
+        return ChairPlan(entry=entry, load_key=load_key, robot_xy=robot_xy, robot_yaw=wrap_angle(robot_yaw),
+                         chair_xy=chair_xy, chair_front_yaw=wrap_angle(front_yaw), seat_friction=seat_friction,
+                         seat_damping=seat_damping, joint_friction=joint_friction, joint_damping=joint_damping)
 
     # ------------------------------------------------------------------ scene
-    def _task_load(self, plan):
-        entry = plan["entry"]
+    def _task_load(self, plan: ChairPlan):
+        entry = plan.entry
         if isinstance(entry, RealModel):
             self._load_real(entry)
         else:
@@ -144,7 +159,7 @@ class PushChairEnv(ChallengeEnv):
         material = physx.PhysxMaterial(WHEEL_FRICTION, WHEEL_FRICTION, 0.0)
         for link in self.chair.get_links():
             if any("wheel" in n for n in visuals.get(link.name, [])):
-                for shape in link._objs[0].get_collision_shapes():
+                for shape in only(link).get_collision_shapes():
                     shape.set_physical_material(material)
 
     def _find_seat_joint(self, visuals: dict):
@@ -167,8 +182,8 @@ class PushChairEnv(ChallengeEnv):
         self.target_indicator = builder.build_static(name="target_indicator")
 
     # ------------------------------------------------------------------ reset
-    def _task_initialize(self, plan):
-        art = self.chair._objs[0]
+    def _task_initialize(self, plan: ChairPlan):
+        art = only(self.chair)
         self._joints = self.chair.get_active_joints()
         names = [j.name for j in self._joints]
         art.set_qpos(np.array([self.initial_qpos.get(n, 0.0) for n in names]))
@@ -176,25 +191,25 @@ class PushChairEnv(ChallengeEnv):
         self._set_joint_dynamics(plan)
         self._place_chair(plan)
 
-    def _set_joint_dynamics(self, plan):
+    def _set_joint_dynamics(self, plan: ChairPlan):
         other = 0
         for j in self._joints:
-            pj = j._objs[0]
+            pj = only(j)
             if j.name == self.seat_joint_name:
-                pj.set_friction(plan["seat_friction"])
-                pj.set_drive_properties(0.0, plan["seat_damping"])
+                pj.set_friction(plan.seat_friction)
+                pj.set_drive_properties(0.0, plan.seat_damping)
             else:
-                pj.set_friction(float(plan["joint_friction"][other % MAX_OTHER_JOINTS]))
-                pj.set_drive_properties(0.0, float(plan["joint_damping"][other % MAX_OTHER_JOINTS]))
+                pj.set_friction(float(plan.joint_friction[other % MAX_OTHER_JOINTS]))
+                pj.set_drive_properties(0.0, float(plan.joint_damping[other % MAX_OTHER_JOINTS]))
                 other += 1
 
-    def _place_chair(self, plan):
+    def _place_chair(self, plan: ChairPlan):
         """Seat front towards ``chair_front_yaw``, root at ``chair_xy``, lowest collision point on the floor."""
-        art = self.chair._objs[0]
+        art = only(self.chair)
         upright = self.root_rotation or sapien.Pose()
         art.set_root_pose(upright)
-        turn = plan["chair_front_yaw"] - self.chair_front_yaw()
-        art.set_root_pose(sapien.Pose([*plan["chair_xy"], 0.0], yaw_quat(turn)) * upright)
+        turn = plan.chair_front_yaw - self.chair_front_yaw()
+        art.set_root_pose(sapien.Pose([*plan.chair_xy, 0.0], yaw_quat(turn)) * upright)
         lo, _ = articulation_bounds(self.chair)
         root = art.get_root_pose()
         art.set_root_pose(sapien.Pose(root.p - np.array([0.0, 0.0, lo[2]]), root.q))
@@ -231,15 +246,15 @@ class PushChairEnv(ChallengeEnv):
 
     def set_chair_pose(self, pose: sapien.Pose) -> None:
         """Teleport the chair's root; the static check starts from the new pose."""
-        self.chair._objs[0].set_root_pose(pose)
+        only(self.chair).set_root_pose(pose)
         self._prev_poses = self._task_tracked_poses()
 
     def set_chair_velocity(self, linear=(0.0, 0.0, 0.0), angular=(0.0, 0.0, 0.0)) -> None:
         """Root velocity (world frame); every joint velocity to zero."""
-        art = self.chair._objs[0]
+        art = only(self.chair)
         art.set_root_linear_velocity(np.asarray(linear, float))
         art.set_root_angular_velocity(np.asarray(angular, float))
         art.set_qvel(np.zeros(art.dof))
 
     def chair_qpos(self) -> np.ndarray:
-        return np.asarray(self.chair._objs[0].get_qpos(), float)
+        return np.asarray(only(self.chair).get_qpos(), float)
