@@ -9,7 +9,6 @@ import importlib
 
 import numpy as np
 
-PLACEHOLDER = "az_manipulator.policies.baselines:PlaceholderZeroPolicy"
 # The project's policy for each task (``--config paper|default`` picks the variant).
 TASK_POLICIES = {
     "OpenCabinetDrawer-v0": "az_manipulator.policies.cabinet:OpenCabinetDrawerPolicy",

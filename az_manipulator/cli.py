@@ -8,7 +8,7 @@ COMMANDS = {
     "doctor": ("az_manipulator.doctor", "report Python, packages and the render device"),
     "demo": ("az_manipulator.demo", "run one scripted episode and print what happened"),
     "eval": ("az_manipulator.evaluation.cli", "evaluate a policy over levels of the tasks"),
-    "record": ("az_manipulator.recording", "record observation fixtures from episodes"),
+    "record": ("az_manipulator.sim.recording", "record observation fixtures from episodes"),
     "report": ("az_manipulator.reporting.report", "build an HTML report from evaluation folder(s)"),
     "render": ("az_manipulator.reporting.figures", "render figures from fixtures or a live episode"),
 }

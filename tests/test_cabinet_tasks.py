@@ -8,6 +8,7 @@ from task_checks import assert_random_actions_never_succeed
 from az_manipulator import obs_format
 from az_manipulator.sim import contract as C
 from az_manipulator.sim.objects import splits
+from az_manipulator.robot_geometry import START_ARM_QPOS, START_FINGER_QPOS
 from az_manipulator.sim.single import only
 
 pytestmark = pytest.mark.sim
@@ -52,8 +53,8 @@ def test_start_pose_is_contract(drawer_state_env):
     u = env.unwrapped
     env.reset(seed=5)
     q = u.robot_qpos()
-    assert np.allclose(q[4:11], C.ARM_START_QPOS, atol=1e-6)
-    assert np.allclose(q[11:13], C.FINGER_START_QPOS, atol=1e-6)
+    assert np.allclose(q[4:11], START_ARM_QPOS, atol=1e-6)
+    assert np.allclose(q[11:13], START_FINGER_QPOS, atol=1e-6)
     assert q[3] == pytest.approx(1e-4, abs=1e-6)
 
 

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from az_manipulator.control import (PID, ControlConfig, FingerCommand, JointController, LowPassFilter,
-                                    velocities_to_action, world_to_robot_xy)
-from az_manipulator.control.action import wrap_angle
+                                    velocities_to_action)
+from az_manipulator.planar import wrap_angle, world_to_robot_xy
 
 
 @pytest.fixture(scope="module")

@@ -6,13 +6,13 @@ import sapien
 
 import az_manipulator  # noqa: F401  (registers the tasks)
 from task_checks import assert_levels_draw_split_models, assert_random_actions_never_succeed
-from az_manipulator.sim import contract as C
 from az_manipulator.sim.objects import dual_arm_splits as reg
 from az_manipulator.sim.objects.bucket import generate_bucket
 from az_manipulator.sim.objects.export import export_partnet
 from az_manipulator.sim.tasks.move_bucket import MoveBucketEnv
 from az_manipulator.sim.objects.loading import articulation_bounds, link_local_bounds
-from az_manipulator.sim.tasks.push_chair import wrap_angle
+from az_manipulator.planar import wrap_angle
+from az_manipulator.robot_geometry import START_ARM_QPOS
 from az_manipulator.sim.single import only
 
 pytestmark = pytest.mark.sim
@@ -50,7 +50,7 @@ def test_action_agent_and_start_height(env):
     assert obs["agent"].shape == (68,)
     q = u.robot_qpos()
     assert q[3] == pytest.approx(0.5, abs=1e-6)  # MoveBucket start height
-    assert np.allclose(q[4:11], C.ARM_START_QPOS) and np.allclose(q[13:20], C.ARM_START_QPOS)
+    assert np.allclose(q[4:11], START_ARM_QPOS) and np.allclose(q[13:20], START_ARM_QPOS)
     assert len(u._task_masks()) == 1
 
 

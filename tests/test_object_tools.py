@@ -11,9 +11,9 @@ import pytest
 from scipy.spatial import cKDTree
 
 import az_manipulator  # noqa: F401  (registers the tasks)
-from az_manipulator import recording
+from az_manipulator.sim import recording
 from az_manipulator.perception.fixtures import load_fixture
-from az_manipulator.recording import CabinetTruth
+from az_manipulator.sim.recording import CabinetTruth
 from az_manipulator.reporting import figures
 from az_manipulator.sim.objects import dual_arm_splits, splits
 from az_manipulator.sim.objects.chair import generate_chair

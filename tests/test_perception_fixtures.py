@@ -3,7 +3,7 @@
 The cabinet handle, grasps and opening are measured on the cabinet policies' own perception
 (:mod:`az_manipulator.policies.cabinet.perception`, ``.opening``, merged by ``CabinetEpisode``
 as at run time). No simulator: the fixtures in tests/data were recorded with
-``az-manipulator record`` (az_manipulator/recording.py). Each test prints what it measured
+``az-manipulator record`` (az_manipulator/sim/recording.py). Each test prints what it measured
 (``pytest -s``)."""
 from functools import lru_cache
 
@@ -232,7 +232,7 @@ def test_record_command_parses_without_the_simulator():
     import subprocess
     import sys
 
-    code = ("import sys\nfrom az_manipulator import recording\n"
+    code = ("import sys\nfrom az_manipulator.sim import recording\n"
             "a = recording.build_parser().parse_args(['--tasks', 'OpenCabinetDoor', '--splits', 'test'])\n"
             "assert a.tasks == ['OpenCabinetDoor'] and a.splits == ['test']\n"
             "assert not [m for m in sys.modules if m.split('.')[0] in ('mani_skill', 'sapien')]\n")

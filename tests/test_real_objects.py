@@ -1,6 +1,5 @@
 """Real PartNet-Mobility models: the development set in ../shared/partnet-dev (skipped when the
 folder is absent, as in a user's clone), loaded faithfully in both observation modes."""
-import json
 import warnings
 from pathlib import Path
 

@@ -6,12 +6,13 @@ own frame (the base starts turned by up to +-0.05 pi; the 2021 cabinet code forg
 from __future__ import annotations
 
 import enum
-import math
 
 import numpy as np
 
 from az_manipulator.control.settings import ActionRanges
 from az_manipulator.obs_format import ARM_JOINTS, joint_names
+from az_manipulator.planar import world_to_robot_xy
+from az_manipulator.robot_geometry import BASE_XY, BASE_YAW, HEIGHT
 
 
 class FingerCommand(enum.IntEnum):
@@ -40,22 +41,10 @@ def velocity_ranges(arms: str, ranges: ActionRanges) -> np.ndarray:
     """Physical velocity of action +1 per action entry; NaN at the fingers (not velocities)."""
     names = joint_names(arms)
     out = np.full(len(names), ranges.arm_rad_s)
-    out[0:2], out[2], out[3] = ranges.base_xy_m_s, ranges.base_yaw_rad_s, ranges.height_m_s
+    out[BASE_XY], out[BASE_YAW], out[HEIGHT] = ranges.base_xy_m_s, ranges.base_yaw_rad_s, ranges.height_m_s
     for idx in finger_indices(arms).values():
         out[idx] = np.nan
     return out
-
-
-def world_to_robot_xy(v_world_xy, base_yaw: float) -> np.ndarray:
-    """Rotate a world-frame planar velocity into the frame of a base turned by ``base_yaw``."""
-    c, s = math.cos(base_yaw), math.sin(base_yaw)
-    vx, vy = np.asarray(v_world_xy, float)
-    return np.array([c * vx + s * vy, -s * vx + c * vy])
-
-
-def wrap_angle(a):
-    """Angle(s) wrapped to [-pi, pi)."""
-    return (np.asarray(a, float) + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def velocities_to_action(qdot_world: np.ndarray, base_yaw: float, ranges: ActionRanges, arms: str,
@@ -69,7 +58,7 @@ def velocities_to_action(qdot_world: np.ndarray, base_yaw: float, ranges: Action
     names = joint_names(arms)
     if qdot.shape != (len(names),):
         raise ValueError(f"qdot_world must have shape ({len(names)},), got {qdot.shape}")
-    qdot[0:2] = world_to_robot_xy(qdot[0:2], base_yaw)
+    qdot[BASE_XY] = world_to_robot_xy(qdot[BASE_XY], base_yaw)
     scale = velocity_ranges(arms, ranges)
     action = np.zeros(len(names))
     moving = ~np.isnan(scale)

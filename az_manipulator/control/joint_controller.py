@@ -3,12 +3,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from az_manipulator.control.action import (FingerCommand, finger_indices, sides_of, velocities_to_action,
-                                           velocity_ranges, wrap_angle)
+from az_manipulator.control.action import FingerCommand, finger_indices, sides_of, velocities_to_action, velocity_ranges
 from az_manipulator.control.filters import LowPassFilter
 from az_manipulator.control.pid import PID
 from az_manipulator.control.settings import ControlConfig, PIDGains
 from az_manipulator.obs_format import ARM_JOINTS, joint_names
+from az_manipulator.planar import wrap_angle
+from az_manipulator.robot_geometry import BASE_YAW
 
 
 class JointController:
@@ -52,7 +53,7 @@ class JointController:
     def errors(self, q_current: np.ndarray, q_target: np.ndarray) -> np.ndarray:
         """Target minus current, in action order; yaw the short way round."""
         e = np.asarray(q_target, float) - np.asarray(q_current, float)
-        e[2] = wrap_angle(e[2])
+        e[BASE_YAW] = wrap_angle(e[BASE_YAW])
         e[self._finger_idx] = 0.0
         return e
 
@@ -71,5 +72,5 @@ class JointController:
              fingers: dict[str, FingerCommand] | None = None) -> np.ndarray:
         """The normalized action (13 or 22 values in [-1, 1]) for one policy step."""
         qdot = self.velocities(q_current, q_target)
-        return velocities_to_action(qdot, float(np.asarray(q_current)[2]), self.config.action_ranges, self.arms,
+        return velocities_to_action(qdot, float(np.asarray(q_current)[BASE_YAW]), self.config.action_ranges, self.arms,
                                     fingers)

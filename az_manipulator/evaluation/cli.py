@@ -138,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     except (BadInput, EnvSpecError, LevelSpecError, PolicySpecError, VariantError, ObjectSourceError) as err:
         print(f"{PROG}: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    from .report import failure_table, model_table, success_table
+    from .tables import failure_table, model_table, success_table
     from .runner import BackendStartError, run_evaluation
 
     previous = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)

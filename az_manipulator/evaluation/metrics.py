@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections import Counter, defaultdict
+from collections import defaultdict
 
 Z95 = 1.959963984540054
 
@@ -63,10 +63,6 @@ def failure_reason(record: dict) -> str | None:
     if record.get("behavior_state") is not None:
         return f"ended in state {record['behavior_state']}"
     return "not solved (policy gave no reason)"
-
-
-def failure_counts(records: list[dict]) -> Counter:
-    return Counter(reason for reason in map(failure_reason, records) if reason is not None)
 
 
 def failure_node(record: dict) -> str | None:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from .backend import make_backend
 from .episode import base_record
-from .report import write_results
+from .tables import write_results
 from .results import EpisodeLog, episode_key
 from .scheduler import run_tasks
 from .worker import WorkerSettings

@@ -20,13 +20,12 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
 from az_manipulator.obs_format import ARM_JOINTS, joint_names
+from az_manipulator.robot_geometry import start_qpos
 from ..cache import cache_root
 
 URDF_NAMES = {"single": "mobile_panda_single_arm.urdf", "dual": "mobile_panda_dual_arm.urdf"}
 ROOT_LINK = "root"
 SIDES = {"single": ("right",), "dual": ("right", "left")}
-START_ARM_QPOS = (0.0, 0.0, 0.0, -1.5, 0.0, 3.0, 0.78)  # every episode starts each arm here
-START_FINGER_QPOS = 0.02
 # Tags that would make Drake load meshes, couple joints or warn about friction it ignores.
 STRIPPED_TAGS = ("visual", "collision", "mimic", "safety_controller", "calibration", "dynamics")
 
@@ -135,13 +134,7 @@ class RobotModel:
 
     def start_configuration(self, height: float = 0.5) -> np.ndarray:
         """The episodes' start joints at the origin, yaw 0 (height: 1e-4 cabinets, 0.9 chair, 0.5 bucket)."""
-        q = np.zeros(self.nq)
-        q[self.index("linear_actuator_height")] = height
-        for s in self.sides:
-            idx = self.arm_joint_indices(s, fingers=True)
-            q[idx[:7]] = START_ARM_QPOS
-            q[idx[7:]] = START_FINGER_QPOS
-        return q
+        return start_qpos(self.arms, height_m=height)
 
     def arm_joint_indices(self, side: str, fingers: bool = False) -> list[int]:
         names = ARM_JOINTS[side] if fingers else ARM_JOINTS[side][:7]

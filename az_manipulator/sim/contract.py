@@ -25,8 +25,7 @@ FINGER_STIFFNESS = 1e3
 FINGER_DAMPING = 1e2
 FINGER_FORCE_LIMIT = 100.0
 
-ARM_START_QPOS = (0.0, 0.0, 0.0, -1.5, 0.0, 3.0, 0.78)
-FINGER_START_QPOS = 0.02
+# Start pose of each arm and finger: robot_geometry.START_ARM_QPOS / START_FINGER_QPOS (sim-free, both sides use them)
 START_HEIGHT = {"OpenCabinetDrawer": 1e-4, "OpenCabinetDoor": 1e-4, "PushChair": 0.9, "MoveBucket": 0.5}
 
 # Cameras: on the mobile base, turn with it, do not rise with the height actuator

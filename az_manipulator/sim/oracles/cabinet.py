@@ -39,7 +39,9 @@ import numpy as np
 from az_manipulator.config import load_config
 from az_manipulator.control.settings import ControlConfig
 from az_manipulator.planning.ik import GripperTarget, RobotKinematics, rotation_angle
+from az_manipulator.planar import wrap_angle
 from az_manipulator.planning.robot_model import tcp_link
+from az_manipulator.robot_geometry import BASE_XY, BASE_YAW, FINGERS, HEIGHT, HEIGHT_RANGE_M
 
 from .. import contract as C
 from ..objects import splits
@@ -50,8 +52,6 @@ from ..single import only
 
 TASK_KINDS = {"OpenCabinetDrawer-v0": "drawer", "OpenCabinetDoor-v0": "door"}
 SIDE = "right"
-HEIGHT_RANGE = (0.0, 1.6)
-FINGER_JOINTS = slice(11, 13)
 SQUEEZE = None  # finger command while holding: closed as far as they go (action -1)
 
 
@@ -144,10 +144,6 @@ def translated(T: np.ndarray, offset_world: np.ndarray) -> np.ndarray:
 def pose_errors(T_a: np.ndarray, T_b: np.ndarray) -> tuple[float, float]:
     """(position distance in m, rotation angle in rad) between two 4x4 poses."""
     return float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3])), rotation_angle(T_a[:3, :3], T_b[:3, :3])
-
-
-def wrapped(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 @dataclass
@@ -247,7 +243,7 @@ class CabinetOracle:
         return pose_matrix(self._tcp_entity.entity_pose)
 
     def finger_opening(self) -> float:
-        return float(np.mean(self.env.robot_qpos()[FINGER_JOINTS]))
+        return float(np.mean(self.env.robot_qpos()[FINGERS[SIDE]]))
 
     def _finger_open(self) -> float:
         return self.plan.grasp.open_finger_m if self.plan.grasp else 0.04
@@ -258,12 +254,12 @@ class CabinetOracle:
         base turned so the start pose's approach axis matches, height to the target's."""
         a, a0 = T_tcp[:3, 2], self._nominal_tcp[:3, 2]
         yaw = math.atan2(a[1], a[0]) - math.atan2(a0[1], a0[0])
-        yaw = q_now[2] + wrapped(yaw - q_now[2])  # the same turn, nearest the current yaw
+        yaw = q_now[BASE_YAW] + wrap_angle(yaw - q_now[BASE_YAW])  # the same turn, nearest the current yaw
         c, s = math.cos(yaw), math.sin(yaw)
         q = self._nominal_q.copy()
-        q[0:2] = T_tcp[:2, 3] - np.array([[c, -s], [s, c]]) @ self._nominal_tcp[:2, 3]
-        q[2] = yaw
-        q[3] = float(np.clip(T_tcp[2, 3] - self._nominal_tcp[2, 3], *HEIGHT_RANGE))
+        q[BASE_XY] = T_tcp[:2, 3] - np.array([[c, -s], [s, c]]) @ self._nominal_tcp[:2, 3]
+        q[BASE_YAW] = yaw
+        q[HEIGHT] = float(np.clip(T_tcp[2, 3] - self._nominal_tcp[2, 3], *HEIGHT_RANGE_M))
         return q
 
     def _solve(self, q_ref: np.ndarray, T: np.ndarray, base: bool = True):
@@ -281,7 +277,7 @@ class CabinetOracle:
     def _travel_time(self, q_from: np.ndarray, q_to: np.ndarray) -> float:
         """Seconds a coordinated move takes at full speed (the slowest joint decides)."""
         d = np.abs(q_to - q_from)
-        d[2] = abs(wrapped(q_to[2] - q_from[2]))
+        d[BASE_YAW] = abs(wrap_angle(q_to[BASE_YAW] - q_from[BASE_YAW]))
         v = self.tracker.vmax
         moving = ~np.isnan(v)
         return float(np.max(d[moving] / v[moving]))
@@ -434,7 +430,7 @@ class CabinetOracle:
         axis = G[:3, 0]
         return float(np.linalg.norm(d - np.dot(d, axis) * axis))
 
-    def _tcp_offset_along_motion(self, q_joint: float) -> float:
+    def _tcp_offset_along_motion(self) -> float:
         """Joint-value difference between where the TCP is and where the grasp point is: the
         displacement (drawer) or angle (door) that would carry the grasp point to the TCP."""
         G = pose_matrix(self.env.target_joint.get_global_pose())
@@ -471,7 +467,7 @@ class CabinetOracle:
         q_joint = self.env.target_qpos()
         # Lead from where the TCP is along the motion, not from the joint: a grip that stretches
         # (a pinch sliding a few mm) would otherwise eat the lead and stall the motion.
-        offset = max(0.0, self._tcp_offset_along_motion(q_joint))
+        offset = max(0.0, self._tcp_offset_along_motion())
         if p.grasp.style == "pinch" and offset * self._lever() > c.pinch_regrip_slide_m:
             self.events.append(f"pull: pinch pads crept {offset * self._lever():.3f} m at open fraction "
                                f"{self.env.open_fraction():.2f}; regripping")

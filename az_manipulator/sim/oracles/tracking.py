@@ -8,13 +8,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from az_manipulator.control.action import velocities_to_action, velocity_ranges, wrap_angle
+from az_manipulator.control.action import velocities_to_action, velocity_ranges
 from az_manipulator.control.settings import ActionRanges
+from az_manipulator.planar import wrap_angle
+from az_manipulator.robot_geometry import BASE_XY, BASE_YAW, FINGERS, HEIGHT
 from az_manipulator.sim import contract as C
 
 ARMS = "single"
 N_JOINTS = 13
-FINGER_IDX = (11, 12)
+FINGER_IDX = FINGERS["right"]  # the single arm's two finger entries
 FINGER_MID = (C.FINGER_POS_RANGE[0] + C.FINGER_POS_RANGE[1]) / 2
 FINGER_HALF_RANGE = (C.FINGER_POS_RANGE[1] - C.FINGER_POS_RANGE[0]) / 2
 
@@ -22,8 +24,8 @@ FINGER_HALF_RANGE = (C.FINGER_POS_RANGE[1] - C.FINGER_POS_RANGE[0]) / 2
 def gain_vector(base: float, yaw: float, height: float, arm: float) -> np.ndarray:
     """One gain per action entry (0 at the fingers, which take position targets)."""
     k = np.full(N_JOINTS, arm)
-    k[0:2], k[2], k[3] = base, yaw, height
-    k[list(FINGER_IDX)] = 0.0
+    k[BASE_XY], k[BASE_YAW], k[HEIGHT] = base, yaw, height
+    k[FINGER_IDX] = 0.0
     return k
 
 
@@ -59,7 +61,7 @@ class CoordinatedTracker:
 
     def velocities(self, q: np.ndarray, q_target: np.ndarray, integrate: bool = False) -> np.ndarray:
         e = np.asarray(q_target, float) - np.asarray(q, float)
-        e[2] = wrap_angle(e[2])
+        e[BASE_YAW] = wrap_angle(e[BASE_YAW])
         e = np.where(self._moving, e, 0.0)
         limit = self.vmax[self._moving]
         p_term = self.kp * e
@@ -74,13 +76,13 @@ class CoordinatedTracker:
         """``integrate``: use the integral term (for tracking under load; off for free moves,
         where it would only add overshoot)."""
         v = self.velocities(q, q_target, integrate)
-        a = velocities_to_action(v, float(q[2]), self.ranges, ARMS)
-        a[list(FINGER_IDX)] = finger_action(finger_opening_m)
+        a = velocities_to_action(v, float(q[BASE_YAW]), self.ranges, ARMS)
+        a[FINGER_IDX] = finger_action(finger_opening_m)
         return a.astype(np.float32)
 
     def hold(self, finger_opening_m: float | None) -> np.ndarray:
         """Zero velocity everywhere, fingers as given."""
         self.reset()
         a = np.zeros(N_JOINTS, np.float32)
-        a[list(FINGER_IDX)] = finger_action(finger_opening_m)
+        a[FINGER_IDX] = finger_action(finger_opening_m)
         return a

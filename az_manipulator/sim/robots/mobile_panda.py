@@ -13,6 +13,8 @@ from .controller import ChallengeControllerConfig
 from .urdf import check_robot_visual, robot_urdf
 
 from ...obs_format import SINGLE_ARM_JOINTS, DUAL_ARM_JOINTS
+from ...robot_geometry import start_qpos
+
 CAMERA_MOUNT_LINK = "mobile_base"  # after the yaw joint, below the height actuator
 
 
@@ -57,11 +59,7 @@ class _MobilePanda(BaseAgent):
 
     def start_qpos(self, base_xy, base_yaw: float, height: float) -> np.ndarray:
         """Joint vector in ``joint_names`` order for the contract's start pose."""
-        arm = list(C.ARM_START_QPOS) + [C.FINGER_START_QPOS] * 2
-        q = [base_xy[0], base_xy[1], base_yaw, height] + arm
-        if self.arms == "dual":
-            q += arm
-        return np.asarray(q, dtype=np.float64)
+        return start_qpos(self.arms, (base_xy[0], base_xy[1], base_yaw), height)
 
 
 @register_agent()

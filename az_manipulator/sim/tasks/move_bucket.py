@@ -27,6 +27,7 @@ import numpy as np
 import sapien
 import sapien.physx as physx
 
+from ...planar import wrap_angle, yaw_quat_wxyz
 from .. import contract as C
 from ..objects import dual_arm_splits as registry
 from ..objects.bucket import BUCKET_DENSITY, BUCKET_SCALE, BUCKET_SURFACE_FRICTION
@@ -35,7 +36,7 @@ from ..objects.loading import articulation_bounds, link_local_bounds, link_world
 from ..objects.partnet import build_model, print_progress, read_urdf
 from ..objects.sources import RealModel
 from .base import ChallengeEnv, LevelPlan, is_static, link_pose, plan_model
-from .push_chair import tilt_of, wrap_angle, yaw_quat
+from .push_chair import tilt_of
 from ..single import only
 
 # ms1-tasks.md, MoveBucket
@@ -170,7 +171,7 @@ class MoveBucketEnv(ChallengeEnv):
     def _place_bucket(self, plan: BucketPlan):
         """Random yaw, root at ``bucket_xy``, lowest collision point on the floor."""
         art = only(self.bucket)
-        art.set_root_pose(sapien.Pose([*plan.bucket_xy, 0.0], yaw_quat(plan.bucket_yaw)))
+        art.set_root_pose(sapien.Pose([*plan.bucket_xy, 0.0], yaw_quat_wxyz(plan.bucket_yaw)))
         lo, _ = articulation_bounds(self.bucket)
         root = art.get_root_pose()
         art.set_root_pose(sapien.Pose(root.p - np.array([0.0, 0.0, lo[2]]), root.q))

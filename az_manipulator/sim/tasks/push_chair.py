@@ -24,6 +24,7 @@ import numpy as np
 import sapien
 import sapien.physx as physx
 
+from ...planar import wrap_angle, yaw_of, yaw_quat_wxyz
 from ..objects import dual_arm_splits as registry
 from ..objects.builder import build_articulation, ignore_self_collisions
 from ..objects.chair import CHAIR_DENSITY, CHAIR_SCALE, CHAIR_SURFACE_FRICTION, WHEEL_FRICTION
@@ -51,7 +52,6 @@ STATIC_MAX_ANG_V = 0.2
 # Not in the contract: per-level draws for "other" joints, enough for any chair (the original
 # data's chairs have at most 20 joints), taken in the chair's joint order.
 MAX_OTHER_JOINTS = 32
-# Collision group 2 bit shared by the links of the task object (29 is the robot's, 30 robot+ground).
 # PartNet-Mobility convention for real folders: the seat link's z axis points forward.
 PARTNET_SEAT_FRONT_AXIS = (0.0, 0.0, 1.0)
 
@@ -66,24 +66,10 @@ class ChairPlan(LevelPlan):
     joint_damping: np.ndarray  # (MAX_OTHER_JOINTS,)
 
 
-def yaw_of(v) -> float:
-    return float(np.arctan2(v[1], v[0]))
-
-
 def tilt_of(pose: sapien.Pose) -> float:
     """Angle between the frame's z axis and the world's up."""
     z = pose.to_transformation_matrix()[:3, 2]
     return float(np.arccos(np.clip(z[2], -1.0, 1.0)))
-
-
-def wrap_angle(a: float) -> float:
-    """``a`` in [-pi, pi)."""
-    return float((a + np.pi) % (2 * np.pi) - np.pi)
-
-
-def yaw_quat(yaw: float) -> list[float]:
-    """Quaternion (wxyz) of a turn by ``yaw`` about the world z axis."""
-    return [float(np.cos(yaw / 2)), 0.0, 0.0, float(np.sin(yaw / 2))]
 
 
 class PushChairEnv(ChallengeEnv):
@@ -209,7 +195,7 @@ class PushChairEnv(ChallengeEnv):
         upright = self.root_rotation or sapien.Pose()
         art.set_root_pose(upright)
         turn = plan.chair_front_yaw - self.chair_front_yaw()
-        art.set_root_pose(sapien.Pose([*plan.chair_xy, 0.0], yaw_quat(turn)) * upright)
+        art.set_root_pose(sapien.Pose([*plan.chair_xy, 0.0], yaw_quat_wxyz(turn)) * upright)
         lo, _ = articulation_bounds(self.chair)
         root = art.get_root_pose()
         art.set_root_pose(sapien.Pose(root.p - np.array([0.0, 0.0, lo[2]]), root.q))

@@ -12,8 +12,6 @@ import torch
 from ..robots import mobile_panda  # noqa: F401  (registers the agents with ManiSkill3)
 
 
-
-
 class RenderDeviceError(RuntimeError):
     pass
 

@@ -40,8 +40,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .perception.fixtures import DATA_DIR, XYZ_RANGE_M, Frame, fixture_name, save_fixture
-from .sim.single import only
+from ..planar import wrap_angle
+from ..perception.fixtures import DATA_DIR, XYZ_RANGE_M, Frame, fixture_name, save_fixture
+from .single import only
 
 TASK_ENV_IDS = {"OpenCabinetDrawer": "OpenCabinetDrawer-v0", "OpenCabinetDoor": "OpenCabinetDoor-v0",
                 "PushChair": "PushChair-v0", "MoveBucket": "MoveBucket-v0"}
@@ -80,7 +81,7 @@ def pose_matrix(pose) -> np.ndarray:
         p, q = np.asarray(pose.p, float).reshape(3), np.asarray(pose.q, float).reshape(4)
     else:
         p, q = np.asarray(pose[0], float), np.asarray(pose[1], float)
-    from .sim.objects.spec import Pose
+    from .objects.spec import Pose
 
     return Pose(tuple(map(float, p)), tuple(map(float, q))).matrix()
 
@@ -133,14 +134,10 @@ def camera_poses(env) -> np.ndarray:
                      for s in u._sensors.values()])
 
 
-def _wrap(a: float) -> float:
-    return float((a + np.pi) % (2 * np.pi) - np.pi)
-
-
 def base_path(start_xy, start_yaw: float, goal_xy, goal_yaw: float, n: int) -> list[tuple[np.ndarray, float]]:
     """``n`` base poses from start to goal (straight line, yaw turning the short way)."""
     out = []
-    d_yaw = _wrap(goal_yaw - start_yaw)
+    d_yaw = wrap_angle(goal_yaw - start_yaw)
     for t in np.linspace(0.0, 1.0, n):
         out.append((np.asarray(start_xy) + t * (np.asarray(goal_xy) - np.asarray(start_xy)), start_yaw + t * d_yaw))
     return out
@@ -166,7 +163,7 @@ class CabinetTruth:
         """Our procedural cabinets: the spec's handle parts; the front faces the link's -x."""
         import trimesh
 
-        from .sim.objects.export import part_mesh
+        from .objects.export import part_mesh
 
         u = env.unwrapped
         link_spec = spec.link(u.target_link.name)
@@ -188,7 +185,7 @@ class CabinetTruth:
         """A real model (``entry``: its RealModel): the URDF's handle visuals of the target link
         (:func:`handle_truth`). The front is the world's -x at reset, where every target is
         closed and the loader turns cabinets to face -x, carried into the link's frame."""
-        from .sim.objects.partnet import handle_truth, read_urdf
+        from .objects.partnet import handle_truth, read_urdf
 
         u = env.unwrapped
         rot = pose_matrix(only(u.target_link).entity_pose)[:3, :3]
@@ -239,8 +236,8 @@ def record_cabinet_episode(env, task: str, split: str, entry, link_index: int, l
                            opts: RecordOptions) -> tuple[dict, list[Frame]]:
     """One cabinet episode on ``entry`` (a procedural entry or a RealModel); ``split`` is the
     object label the fixture's meta carries."""
-    from .sim.objects import splits
-    from .sim.objects.sources import RealModel
+    from .objects import splits
+    from .objects.sources import RealModel
 
     u = env.unwrapped
     u.fixed_model_id = entry.model_id
@@ -296,7 +293,7 @@ def record_cabinet_episode(env, task: str, split: str, entry, link_index: int, l
 def record_cabinets(task: str, split: str, max_models: int, opts: RecordOptions, log) -> list[Path]:
     import gymnasium as gym
 
-    from .sim.objects import splits
+    from .objects import splits
 
     kind = CABINET_KIND[task]
     entries = splits.cabinet_models(kind, split)[:max_models]
@@ -384,7 +381,7 @@ def object_viewpoints(q0, obj_xy, task: str, opts: RecordOptions) -> list[tuple[
     for dist, ang in ((standoff, 0.0), (far, opts.around_angle_rad), (far, -opts.around_angle_rad)):
         a = phi + ang
         xy = obj_xy + dist * np.array([np.cos(a), np.sin(a)])
-        poses.append((xy, _wrap(a + np.pi)))
+        poses.append((xy, wrap_angle(a + np.pi)))
     return poses
 
 
@@ -415,7 +412,7 @@ def record_object_episode(env, task: str, split: str, entry, level: int, opts: R
 def record_objects(task: str, split: str, max_models: int, opts: RecordOptions, log) -> list[Path]:
     import gymnasium as gym
 
-    from .sim.objects import dual_arm_splits
+    from .objects import dual_arm_splits
 
     entries = dual_arm_splits.dual_models(OBJECT_KIND[task], split)[:max_models]
     env = gym.make(TASK_ENV_IDS[task], split=split, **_camera_kwargs(opts))
@@ -440,7 +437,7 @@ def _camera_kwargs(opts: RecordOptions) -> dict:
 def real_file_label(objects: str) -> str:
     """The object label of a non-procedural source as a file name part: ``real-<folder>`` or
     ``maniskill`` (it takes the split's place in the fixture name)."""
-    from .sim.objects.sources import describe_objects
+    from .objects.sources import describe_objects
 
     return describe_objects(objects).replace(":", "-")
 
@@ -451,8 +448,8 @@ def record_real(task: str, objects: str, object_scale: float | None, opts: Recor
     that cannot serve the task (no target) is skipped with its reason, the others recorded."""
     import gymnasium as gym
 
-    from .sim.objects.partnet import ModelError
-    from .sim.objects.sources import describe_objects, object_env_kwargs
+    from .objects.partnet import ModelError
+    from .objects.sources import describe_objects, object_env_kwargs
 
     env = gym.make(TASK_ENV_IDS[task], **object_env_kwargs(objects, "train", object_scale), **_camera_kwargs(opts))
     label, file_label = describe_objects(objects), real_file_label(objects)
@@ -482,7 +479,7 @@ def record_real(task: str, objects: str, object_scale: float | None, opts: Recor
 
 # ------------------------------------------------------------------------------ command line
 def build_parser() -> argparse.ArgumentParser:
-    from .evaluation.cli import camera_size_arg, positive_scale_arg
+    from ..evaluation.cli import camera_size_arg, positive_scale_arg
 
     p = argparse.ArgumentParser(prog="az-manipulator record", description=__doc__.split("\n\n")[0])
     p.add_argument("--tasks", nargs="+", default=None, choices=list(TASK_ENV_IDS),
@@ -509,7 +506,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from .sim.objects.sources import PROCEDURAL, ObjectSourceError, check_object_source
+    from .objects.sources import PROCEDURAL, ObjectSourceError, check_object_source
 
     parser = build_parser()
     args = parser.parse_args(argv)
