@@ -1,4 +1,4 @@
-"""Contract tests of OpenCabinetDrawer-v0 / OpenCabinetDoor-v0 (shared/spec/ms1-tasks.md)."""
+"""Contract tests of OpenCabinetDrawer-v0 / OpenCabinetDoor-v0 (docs/tasks.md)."""
 import numpy as np
 import pytest
 import gymnasium as gym

@@ -1,4 +1,4 @@
-"""Contract tests of MoveBucket-v0 (shared/spec/ms1-tasks.md, MoveBucket)."""
+"""Contract tests of MoveBucket-v0 (docs/tasks.md, MoveBucket)."""
 import numpy as np
 import pytest
 import gymnasium as gym

@@ -1,4 +1,4 @@
-"""Contract tests of PushChair-v0 (shared/spec/ms1-tasks.md, PushChair)."""
+"""Contract tests of PushChair-v0 (docs/tasks.md, PushChair)."""
 import numpy as np
 import pytest
 import gymnasium as gym

@@ -19,8 +19,8 @@ NO_TARGET = {"drawer": {"20279", "22692"}, "door": {"101619"}, "bucket": set()} 
 CABINET_ENV = {"drawer": "OpenCabinetDrawer-v0", "door": "OpenCabinetDoor-v0"}
 TASK_OF = {"drawer": "OpenCabinetDrawer", "door": "OpenCabinetDoor", "bucket": "MoveBucket"}
 FLOOR_TOL = 2e-3  # m: bottom on the floor, centred
-LEVELS_IN_VIEW = 3
-BALL_RADIUS = 0.05  # ms1-tasks.md MoveBucket  # start poses tried per model for the camera check
+LEVELS_IN_VIEW = 3  # start poses tried per model for the camera check
+BALL_RADIUS = 0.05  # docs/tasks.md MoveBucket
 
 
 def _models(kind):

@@ -1,4 +1,4 @@
-"""Numbers fixed by the task contract (``shared/spec/ms1-tasks.md``). Not tunable: changing one
+"""Numbers fixed by the task contract (``docs/tasks.md``). Not tunable: changing one
 changes the benchmark. Policy parameters live in ``configs/`` instead."""
 import numpy as np
 

@@ -15,7 +15,7 @@ of each:
 
 Size: like PartNet-Mobility the model is normalised (bounding-box diagonal about 2) and the
 task's scale multiplies it; the contract scale is 0.3, so the ranges below are metres at 0.3
-and give real buckets 25-35 cm tall and 25-42 cm across. Contract facts (ms1-tasks.md,
+and give real buckets 25-35 cm tall and 25-42 cm across. Contract facts (docs/tasks.md,
 MoveBucket): density 1000, surface friction 0.5. The handle's natural range here is
 [-pi/2, pi/2] (lying down on either side); the task shrinks it by 10 % at each end.
 """
@@ -28,9 +28,9 @@ import numpy as np
 from .chair import spec_bounds, yaw_pitch_quat
 from .spec import ArticulationSpec, Box, Cylinder, JointSpec, LinkSpec, Part, Pose, quat_about
 
-BUCKET_DENSITY = 1000.0  # ms1-tasks.md MoveBucket
-BUCKET_SURFACE_FRICTION = 0.5  # ms1-tasks.md MoveBucket
-BUCKET_SCALE = 0.3  # ms1-tasks.md MoveBucket: the design ranges are metres at this scale
+BUCKET_DENSITY = 1000.0  # docs/tasks.md MoveBucket
+BUCKET_SURFACE_FRICTION = 0.5  # docs/tasks.md MoveBucket
+BUCKET_SCALE = 0.3  # docs/tasks.md MoveBucket: the design ranges are metres at this scale
 HANDLE_NATURAL_RANGE = (-np.pi / 2, np.pi / 2)
 GRIPPER_OPENING = 0.08  # Panda fingers open 8 cm: a rim thinner than this can be pinched
 RIM_STYLES = ("thin_lip", "wide_lip")

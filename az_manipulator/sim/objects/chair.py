@@ -14,7 +14,7 @@ Size follows PartNet-Mobility: the normalised model's bounding-box diagonal is 2
 scale multiplies it. PushChair's contract scale is 0.8, so every chair's diagonal is 1.6 m: the
 design ranges below are metres at that scale, chosen so that a realistic high-back office chair
 (footprint ~0.7 m, seat ~0.5 m high) meets the diagonal with a total height of 1.1-1.3 m, as the
-original PartNet chairs did. Contract facts (ms1-tasks.md, PushChair): density 200, surface
+original PartNet chairs did. Contract facts (docs/tasks.md, PushChair): density 200, surface
 friction 0.1, wheels friction 1.
 """
 from __future__ import annotations
@@ -25,10 +25,10 @@ import numpy as np
 
 from .spec import ArticulationSpec, Box, Cylinder, JointSpec, LinkSpec, Part, Pose, Sphere, quat_about
 
-CHAIR_DENSITY = 200.0  # ms1-tasks.md PushChair
-CHAIR_SURFACE_FRICTION = 0.1  # ms1-tasks.md PushChair
-WHEEL_FRICTION = 1.0  # ms1-tasks.md PushChair: "surface friction 0.1 but wheels 1"
-CHAIR_SCALE = 0.8  # ms1-tasks.md PushChair: the design ranges are metres at this scale
+CHAIR_DENSITY = 200.0  # docs/tasks.md PushChair
+CHAIR_SURFACE_FRICTION = 0.1  # docs/tasks.md PushChair
+WHEEL_FRICTION = 1.0  # docs/tasks.md PushChair: the wheels grip (surface friction 1), the rest slides (0.1)
+CHAIR_SCALE = 0.8  # docs/tasks.md PushChair: the design ranges are metres at this scale
 NORMALIZED_DIAGONAL = 2.0  # PartNet-Mobility normalisation of the bounding box
 N_CASTERS = 5
 BACKREST_STYLES = ("panel", "lumbar_split", "headrest", "tapered")

@@ -1,6 +1,6 @@
 """Model registry of the dual-arm tasks: the chairs of PushChair and the buckets of MoveBucket.
 
-Counts follow the original challenge (ms1-tasks.md): 26 training and 10 test chairs, 29 training
+Counts follow the original challenge (docs/tasks.md): 26 training and 10 test chairs, 29 training
 and 10 test buckets. The training counts are read from ManiSkill's shipped
 ``assets/partnet_mobility/meta/info_{chair,bucket}_train.json`` (one entry per original model);
 buckets copy each entry's ``scale`` (0.3, one model 0.35), chairs use the contract scale 0.8
@@ -25,7 +25,7 @@ from .spec import ArticulationSpec
 
 KINDS = ("chair", "bucket")
 SPLITS = ("train", "test")
-TEST_SIZE = 10  # ms1-tasks.md: 10 unseen objects per task
+TEST_SIZE = 10  # docs/tasks.md: 10 unseen objects per task
 SEED_BASE = {
     ("chair", "train"): 50_000,
     ("chair", "test"): 60_000,

@@ -1,18 +1,10 @@
-"""MoveBucket-v0 (dual arm) on procedural buckets.
-
-Contract (ms1-tasks.md, MoveBucket): a static platform, a 0.6 x 0.6 x 0.2 m box centred on the
-origin (top at z = 0.1); bucket at scale 0.3, density 1000, surface friction 0.5, its handle's
-revolute range shrunk 10 % at each end; one ball (r = 0.05 m, density 1000, cyan) dropped in and
-left to settle; bucket 0.8-1.2 m from the target in any direction, random yaw; robot 0.6-0.8 m
-from the bucket, facing it +- 0.05 pi. Success: ball centre inside the bucket body's local
-bounding box, bucket root xy within 0.3 m of the target, tilt below 0.1 pi, static (max_v 0.1,
-max_ang_v 0.2), held 10 steps.
+"""MoveBucket-v0 (dual arm) on procedural or real buckets (the contract: docs/tasks.md).
 
 Robot side, as the original did it (ManiSkill2 ``move_bucket.py``): its angle ``theta`` (named
 ``init_bucket_to_target_theta`` there) is the direction from the target *to* the bucket, and the
 robot stands at ``bucket + d (cos, sin)(theta + U(-0.4 pi, 0.4 pi))``: on the far side of the
 bucket from the target, so the bucket lies between robot and target and the robot carries it
-forward. The spec's "within +- 0.4 pi of the bucket-to-target direction" echoes the variable's
+forward. The original description's "within +- 0.4 pi of the bucket-to-target direction" echoes the variable's
 name; we follow the code, which is what the original episodes did.
 
 The ball is dropped from just above the bucket's top onto its centre, as in the original, and
@@ -39,13 +31,13 @@ from .base import ChallengeEnv, LevelPlan, is_static, link_pose, plan_model
 from .push_chair import tilt_of
 from ..single import only
 
-# ms1-tasks.md, MoveBucket
+# docs/tasks.md, MoveBucket
 PLATFORM_HALF_SIZE = (0.3, 0.3, 0.1)
 PLATFORM_FRICTION = 0.5  # the original's platform material
 BALL_RADIUS = 0.05
 BALL_DENSITY = 1000.0
 BALL_COLOR = (0.0, 1.0, 1.0, 1.0)
-BALL_FRICTION = 0.5  # not in the spec: the original ball used the scene default, 0.5 in MS1
+BALL_FRICTION = 0.5  # not in the contract: the original ball used the scene default, 0.5 in MS1
 BALL_DROP_CLEARANCE = 0.01  # m below a real bucket's top, so the ball starts clear of the rim
 HANDLE_RANGE_SHRINK = 0.1  # of the range's length, at each end
 BUCKET_TARGET_DIST = (0.8, 1.2)
@@ -75,6 +67,24 @@ def _rigid(actor):
 
 
 class MoveBucketEnv(ChallengeEnv):
+    """**Task:** move a bucket with a ball in it onto the target platform, ball still inside.
+
+    The platform: a static 0.6 x 0.6 x 0.2 m box centred on the origin (top at z = 0.1). The
+    bucket: scale 0.3, density 1000, surface friction 0.5, its handle's range cut 10 % at each
+    end. One cyan ball (r = 0.05 m, density 1000) is dropped in and settles before the episode.
+
+    **Randomizations** (per level):
+    - the bucket of the split, 0.8-1.2 m from the target in any direction, random yaw;
+    - the robot 0.6-0.8 m from the bucket within +- 0.4 pi of the target-to-bucket direction,
+      heading towards the bucket +- 0.05 pi.
+
+    **Success Conditions** (held 10 steps):
+    - the ball's centre inside the bucket body's local bounding box;
+    - the bucket root's xy within 0.3 m of the target;
+    - tilt below 0.1 pi;
+    - the bucket static (max_v 0.1 m/s, max_ang_v 0.2 rad/s).
+    """
+
     TASK = "MoveBucket"
 
     def __init__(self, *args, split: str = "train", model_id: str | None = None, model_path: str | None = None,

@@ -1,11 +1,5 @@
-"""OpenCabinetDrawer-v0 and OpenCabinetDoor-v0 (single arm) on procedural cabinets.
-
-Contract (ms1-tasks.md): cabinet fixed at the origin, bottom at z = 0, front facing -x, every
-joint at its lower limit; per level joint friction U(0.05, 0.15) and damping U(5, 20) (drawn
-per joint, as the original did); surface friction 1; collisions between the cabinet's links
-ignored. Success: target joint >= lower + 0.9 (upper - lower) and the target link static
-(max_v 0.1 m/s, max_ang_v 1 rad/s), held 10 steps.
-"""
+"""OpenCabinetDrawer-v0 and OpenCabinetDoor-v0 (single arm) on procedural or real cabinets
+(the contract: docs/tasks.md). Joint friction and damping are drawn per joint, as the original did."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -38,6 +32,22 @@ class CabinetPlan(LevelPlan):
 
 
 class OpenCabinetEnv(ChallengeEnv):
+    """**Task:** open the target drawer or door of a cabinet far enough and let it rest.
+
+    The cabinet stands fixed at the origin, bottom at z = 0, front facing -x, every joint at its
+    lower limit; surface friction 1; its links never collide with each other.
+
+    **Randomizations** (per level):
+    - the cabinet of the split, and the target among its drawers / doors with a handle;
+    - each joint's friction ~ U(0.05, 0.15) and damping ~ U(5, 20);
+    - the robot base at (0, 0.8) + d (cos t, sin t), d ~ U(1.6, 1.8) m, t ~ U(0.9 pi, 1.1 pi),
+      heading t - pi + U(-0.05 pi, 0.05 pi).
+
+    **Success Conditions** (held 10 steps):
+    - the target joint >= lower + 0.9 (upper - lower);
+    - the target link static (max_v 0.1 m/s, max_ang_v 1 rad/s).
+    """
+
     KIND = ""  # "drawer" | "door"
     JOINT_TYPES: tuple[str, ...] = ()  # PhysX joint types of the targets
     URDF_JOINT_TYPES: tuple[str, ...] = ()  # the same in URDF words
@@ -161,6 +171,8 @@ class OpenCabinetEnv(ChallengeEnv):
 
 
 class OpenCabinetDrawerEnv(OpenCabinetEnv):
+    """OpenCabinetDrawer-v0: the target is a drawer (prismatic joint); see :class:`OpenCabinetEnv`."""
+
     TASK = "OpenCabinetDrawer"
     KIND = "drawer"
     JOINT_TYPES = ("prismatic",)
@@ -168,6 +180,8 @@ class OpenCabinetDrawerEnv(OpenCabinetEnv):
 
 
 class OpenCabinetDoorEnv(OpenCabinetEnv):
+    """OpenCabinetDoor-v0: the target is a door (revolute joint); see :class:`OpenCabinetEnv`."""
+
     TASK = "OpenCabinetDoor"
     KIND = "door"
     JOINT_TYPES = ("revolute", "revolute_unwrapped")

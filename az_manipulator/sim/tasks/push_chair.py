@@ -1,18 +1,11 @@
-"""PushChair-v0 (dual arm) on procedural swivel chairs.
-
-Contract (ms1-tasks.md, PushChair): target at the origin shown by a red visual sphere
-(r = 0.15 m, no collision); chair at scale 0.8, density 200, surface friction 0.1, wheels 1;
-seat swivel joint friction U(0.05, 0.15) and damping U(5, 15), other joints friction U(0, 0.1)
-and damping U(0, 0.5); chair 0.8-1.2 m from the target in any direction; robot 0.8-1.2 m from
-the chair; solver iterations 15. Success: chair root xy within 0.15 m of the target, tilt below
-0.05 pi, static (max_v 0.1, max_ang_v 0.2), held 10 steps.
+"""PushChair-v0 (dual arm) on procedural or real swivel chairs (the contract: docs/tasks.md).
 
 Orientation, as the original did it (ManiSkill2 ``push_chair.py``): the chair's seat *faces the
 target* (its front, the side a sitter's knees point to, looks at the target) +- 0.4 pi, so its
 backrest is on the far side; the robot stands behind the backrest, 0.8-1.2 m from the chair
 within +- 0.2 pi of the direction the backrest faces (the chair's front yaw + pi), and faces
-the chair +- 0.05 pi. It pushes the chair forward, by its backrest, into the target. The spec's
-wording ("its back facing the target", "within +- 0.2 pi of the chair's facing direction")
+the chair +- 0.05 pi. It pushes the chair forward, by its backrest, into the target. The original
+description ("its back facing the target", "within +- 0.2 pi of the chair's facing direction")
 reads the other way round for the chair's yaw; the positions agree (robot, chair and target in a
 row, the chair in the middle) and we follow the original code for the yaw.
 """
@@ -34,7 +27,7 @@ from ..objects.sources import RealModel
 from .base import ChallengeEnv, LevelPlan, is_static, link_pose, plan_model
 from ..single import only
 
-# ms1-tasks.md, PushChair
+# docs/tasks.md, PushChair
 TARGET_RADIUS = 0.15
 CHAIR_TARGET_DIST = (0.8, 1.2)
 CHAIR_YAW_NOISE = 0.4 * np.pi
@@ -73,8 +66,27 @@ def tilt_of(pose: sapien.Pose) -> float:
 
 
 class PushChairEnv(ChallengeEnv):
+    """**Task:** push a swivel chair into the target at the origin and leave it standing there.
+
+    The target is a red visual sphere (r = 0.15 m, no collision). The chair: scale 0.8, density
+    200, surface friction 0.1, wheels 1. Physics solver: 15 position iterations.
+
+    **Randomizations** (per level):
+    - the chair of the split;
+    - seat swivel joint friction ~ U(0.05, 0.15), damping ~ U(5, 15); other joints friction
+      ~ U(0, 0.1), damping ~ U(0, 0.5);
+    - the chair 0.8-1.2 m from the target in any direction, its seat facing the target +- 0.4 pi;
+    - the robot 0.8-1.2 m from the chair within +- 0.2 pi of the backrest's facing direction,
+      heading towards the chair +- 0.05 pi.
+
+    **Success Conditions** (held 10 steps):
+    - the chair root's xy within 0.15 m of the target;
+    - tilt below 0.05 pi;
+    - the chair static (max_v 0.1 m/s, max_ang_v 0.2 rad/s).
+    """
+
     TASK = "PushChair"
-    SOLVER_POSITION_ITERATIONS = 15  # ms1-tasks.md PushChair
+    SOLVER_POSITION_ITERATIONS = 15  # docs/tasks.md PushChair
 
     def __init__(self, *args, split: str = "train", model_id: str | None = None, model_path: str | None = None,
                  model_scale: float = CHAIR_SCALE, objects: str = "procedural", object_scale: float | None = None,
