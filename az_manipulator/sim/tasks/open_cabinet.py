@@ -49,8 +49,7 @@ class OpenCabinetEnv(ChallengeEnv):
     """
 
     KIND = ""  # "drawer" | "door"
-    JOINT_TYPES: tuple[str, ...] = ()  # PhysX joint types of the targets
-    URDF_JOINT_TYPES: tuple[str, ...] = ()  # the same in URDF words
+    URDF_JOINT_TYPES: tuple[str, ...] = ()  # URDF joint types of the targets
 
     def __init__(self, *args, split: str = "train", model_id: str | None = None, link_index: int | None = None,
                  model_path: str | None = None, model_scale: float = 1.0, objects: str = "procedural",
@@ -101,7 +100,6 @@ class OpenCabinetEnv(ChallengeEnv):
         self.model_id = entry.model_id
         if not self.target_link_names:
             raise NoTargetError(f"cabinet {self.model_id} has no {self.KIND} with a handle")
-        self._active_joint_names = [j.name for j in only(self.cabinet).get_active_joints()]
 
     def _stand_at_origin(self):
         """Bottom at z = 0, centred on the origin in xy, from the collision geometry at the current
@@ -175,7 +173,6 @@ class OpenCabinetDrawerEnv(OpenCabinetEnv):
 
     TASK = "OpenCabinetDrawer"
     KIND = "drawer"
-    JOINT_TYPES = ("prismatic",)
     URDF_JOINT_TYPES = DRAWER_JOINTS
 
 
@@ -184,5 +181,4 @@ class OpenCabinetDoorEnv(OpenCabinetEnv):
 
     TASK = "OpenCabinetDoor"
     KIND = "door"
-    JOINT_TYPES = ("revolute", "revolute_unwrapped")
     URDF_JOINT_TYPES = DOOR_JOINTS
