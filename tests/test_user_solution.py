@@ -34,10 +34,8 @@ def test_user_policy_acts_with_the_tasks_action_size(env_name):
 
 
 @pytest.mark.parametrize("env_name", TASK_IDS)
-def test_placeholders_say_so(env_name):
-    policy = user_solution.UserPolicy(env_name)
-    if user_solution.TASK_POLICIES[env_name] == user_solution.PLACEHOLDER:
-        assert policy.is_placeholder and policy.failure_reason.startswith("placeholder")
+def test_every_task_has_its_own_policy_not_a_placeholder(env_name):
+    assert not user_solution.UserPolicy(env_name).is_placeholder
 
 
 def test_unknown_env_is_refused():
