@@ -111,7 +111,9 @@ def hinge_side(env, u) -> str:
     pose = u.target_joint.get_global_pose()
     axis = pose.to_transformation_matrix()[:3, 0]
     hinge_p = np.asarray(pose.p, float)
-    centre = np.asarray(u.target_link._objs[0].get_pose().p, float)
+    from az_manipulator.sim.single import only
+
+    centre = np.asarray(only(u.target_link).get_pose().p, float)
     if abs(axis[2]) > 0.7:  # vertical axis: a side hinge
         return "right" if hinge_p[1] < centre[1] else "left"  # seen from -x, +y is on the left
     return "bottom" if hinge_p[2] < centre[2] else "top"
