@@ -66,13 +66,6 @@ def qpos_from_agent(agent: np.ndarray, arms: str) -> np.ndarray:
     return np.asarray(base + agent[lay["other_qpos"]].tolist(), dtype=np.float64)
 
 
-def qvel_from_agent(agent: np.ndarray, arms: str) -> np.ndarray:
-    """Joint velocities in action order; base x/y velocity in the world frame."""
-    lay = agent_layout(arms)
-    base = agent[lay["base_xy_vel"]].tolist() + agent[lay["base_yaw_rate"]].tolist()
-    return np.asarray(base + agent[lay["other_qvel"]].tolist(), dtype=np.float64)
-
-
 class ObservationError(ValueError):
     """A malformed observation (wrong structure, not a missing detection)."""
 

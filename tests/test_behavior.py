@@ -4,9 +4,77 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
-from az_manipulator.behavior import (COMMAND_KEY, Condition, FeatureBoard, GripperAction, JointAction,
-                                     MotionCommand, RetryWithNextGrasp, TreeRunner, Wait, active_path,
-                                     render_tree, tick_once)
+from az_manipulator.behavior import (COMMAND_KEY, FeatureBoard, MotionCommand, RetryWithNextGrasp, TreeRunner,
+                                     active_path, render_tree, tick_once)
+from az_manipulator.behavior.behaviours import BookkeepingBehaviour, ConditionBehaviour, MotionBehaviour
+
+
+class IsOpen(ConditionBehaviour):
+    """True while the board's ``open`` flag is."""
+    READS = ("open",)
+
+    def holds(self):
+        return self.keys.open
+
+
+class Always(ConditionBehaviour):
+    def __init__(self, name, board, answer: bool):
+        super().__init__(name, board)
+        self.answer = answer
+
+    def holds(self):
+        return self.answer
+
+
+class Move(MotionBehaviour):
+    """Publishes a joint target (or gripper ``targets``) until the board's ``<name>_done`` holds."""
+    READS = ("grasp_index", "done_flags")
+
+    def __init__(self, name, board, budget_steps, targets=None, log=None, never_done=False):
+        super().__init__(name, board, budget_steps)
+        self.targets, self.log, self.never_done = targets, log, never_done
+
+    def done(self):
+        return not self.never_done and self.name in (self.read("done_flags") or set())
+
+    def command(self):
+        if self.log is not None:
+            self.log.append((self.name, self.read("grasp_index")))
+        if self.targets is not None:
+            targets = self.targets() if callable(self.targets) else self.targets
+            return None if targets is None else MotionCommand(self.name, tuple(targets))
+        return MotionCommand(self.name, (), np.zeros(13))
+
+
+class Settle(MotionBehaviour):
+    """RUNNING for its whole budget, then FAILURE (a leaf that waits)."""
+
+    def done(self):
+        return False
+
+    def command(self):
+        return MotionCommand(self.name)
+
+
+class Pause(MotionBehaviour):
+    """RUNNING for ``ticks`` ticks, then SUCCESS."""
+
+    def __init__(self, name, board, ticks):
+        super().__init__(name, board, ticks + 1)
+        self.ticks = ticks
+
+    def done(self):
+        return self.steps >= self.ticks
+
+    def command(self):
+        return MotionCommand(self.name)
+
+
+class Count(BookkeepingBehaviour):
+    WRITES = ("count",)
+
+    def apply(self):
+        self.keys.set("count", (self.read("count") or 0) + 1, overwrite=True)
 
 
 @pytest.fixture
@@ -41,27 +109,28 @@ def test_board_set_get_default_and_namespaces(board):
 
 
 def test_condition_reads_features(board):
-    cond = Condition("Open?", lambda: board.get("open_fraction") >= 0.9)
+    cond = IsOpen("Open?", board)
     assert tick_once(cond) == Status.FAILURE  # feature not yet perceived
-    board.set("open_fraction", 0.95)
+    assert "feature missing" in cond.feedback_message
+    board.set("open", True)
     assert tick_once(cond) == Status.SUCCESS
+
+
+def done(board, *names):
+    board.set("done_flags", set(names))
 
 
 def test_sequence_and_selector(board):
     board.set("open", False)
+    done(board)
     log = []
-
-    def act(name):
-        return JointAction(name, board, lambda: (log.append(name), np.zeros(13))[1],
-                           done_fn=lambda: board.get(f"{name}_done", False), budget_steps=10)
-
-    root = sel("Root", Condition("Open?", lambda: board.get("open")), seq("Open", act("Grasp"), act("Pull")))
+    root = sel("Root", IsOpen("Open?", board), seq("Open", Move("Grasp", board, 10, log=log), Move("Pull", board, 10, log=log)))
     runner = TreeRunner(root)
-    assert runner.tick() == Status.RUNNING and log == ["Grasp"]
+    assert runner.tick() == Status.RUNNING and [n for n, _ in log] == ["Grasp"]
     assert runner.active_path() == "Root > Open > Grasp"
-    board.set("Grasp_done", True)
+    done(board, "Grasp")
     runner.tick()
-    assert log[-1] == "Pull" and runner.active_path() == "Root > Open > Pull"
+    assert log[-1][0] == "Pull" and runner.active_path() == "Root > Open > Pull"
     assert board.get(COMMAND_KEY).source == "Pull"
     board.set("open", True)  # the selector's first branch now holds: the pull is pre-empted
     assert runner.tick() == Status.SUCCESS
@@ -69,14 +138,25 @@ def test_sequence_and_selector(board):
 
 
 def test_sequence_fails_when_a_child_fails(board):
-    root = seq("S", Condition("yes", lambda: True), Condition("no", lambda: False), Wait("never", 1))
+    root = seq("S", Always("yes", board, True), Always("no", board, False), Settle("never", board, 1))
     assert tick_once(root) == Status.FAILURE
     assert root.children[2].status == Status.INVALID
 
 
+def test_keys_are_registered_per_behaviour_with_their_access(board):
+    move, count = Move("Reach", board, 3), Count("Count", board)
+
+    def access(b):
+        return {key.split("/")[-1]: ("WRITE" if key in b.keys.write else "READ") for key in b.keys.read | b.keys.write}
+
+    assert access(move) == {"grasp_index": "READ", "done_flags": "READ", COMMAND_KEY: "WRITE"}
+    assert access(count) == {"count": "WRITE"}
+    assert tick_once(count) == Status.SUCCESS and tick_once(count) == Status.SUCCESS and board.get("count") == 2
+
+
 def test_budget_exhaustion_fails(board):
-    action = GripperAction("Reach", board, targets_fn=lambda: ["target"], done_fn=lambda: False, budget_steps=3)
-    runner = TreeRunner(seq("Root", action))
+    done(board)
+    runner = TreeRunner(seq("Root", Move("Reach", board, 3, targets=["target"])))
     statuses = [runner.tick() for _ in range(4)]
     assert statuses == [Status.RUNNING] * 3 + [Status.FAILURE]
     assert runner.last_failure == "Reach"
@@ -86,30 +166,36 @@ def test_budget_exhaustion_fails(board):
 
 
 def test_done_on_the_last_budgeted_step_is_success(board):
-    ticks = {"n": 0}
+    class TwoTicks(MotionBehaviour):
+        def observe(self):
+            self.ticks = getattr(self, "ticks", 0) + 1
 
-    def done():
-        ticks["n"] += 1
-        return ticks["n"] > 2
+        def done(self):
+            return self.ticks > 2
 
-    action = JointAction("Move", board, lambda: np.zeros(13), done, budget_steps=2)
+        def command(self):
+            return MotionCommand(self.name)
+
+    action = TwoTicks("Move", board, budget_steps=2)
     assert [tick_once(action) for _ in range(3)] == [Status.RUNNING, Status.RUNNING, Status.SUCCESS]
 
 
 def test_action_without_command_fails(board):
-    action = GripperAction("Grasp", board, targets_fn=lambda: None, done_fn=lambda: False, budget_steps=5)
+    done(board)
+    action = Move("Grasp", board, 5, targets=lambda: None)
     assert tick_once(action) == Status.FAILURE
     assert "no command" in action.feedback_message
 
 
 def test_retry_advances_the_grasp_index(board):
-    tried = []
+    done(board)
+    log = []
 
-    def targets():
-        tried.append(board.get("grasp_index"))
-        return [f"grasp {board.get('grasp_index')}"]
+    class GraspUntilTwo(Move):
+        def done(self):
+            return self.read("grasp_index") == 2
 
-    grasp = GripperAction("Grasp", board, targets, done_fn=lambda: board.get("grasp_index") == 2, budget_steps=2)
+    grasp = GraspUntilTwo("Grasp", board, 2, targets=["t"], log=log)
     retry = RetryWithNextGrasp("Retry grasps", grasp, board, max_attempts=5)
     runner = TreeRunner(seq("Root", retry))
     status = None
@@ -119,20 +205,21 @@ def test_retry_advances_the_grasp_index(board):
             break
     assert status == Status.SUCCESS
     assert board.get("grasp_index") == 2
-    assert tried == [0, 0, 1, 1]  # each candidate had its own full budget
+    assert [i for _, i in log] == [0, 0, 1, 1]  # each candidate had its own full budget
     assert runner.last_failure == "Grasp"
 
 
 def test_retry_gives_up_after_max_attempts_or_candidates(board):
-    grasp = GripperAction("Grasp", board, lambda: ["t"], done_fn=lambda: False, budget_steps=1)
-    retry = RetryWithNextGrasp("Retry", grasp, board, max_attempts=3)
+    done(board)
+    retry = RetryWithNextGrasp("Retry", Move("Grasp", board, 1, targets=["t"]), board, max_attempts=3)
     statuses = [tick_once(retry) for _ in range(6)]
     assert statuses[-1] == Status.FAILURE and board.get("grasp_index") == 2
 
     other = FeatureBoard()
     try:
-        grasp2 = GripperAction("Grasp", other, lambda: ["t"], done_fn=lambda: False, budget_steps=1)
-        retry2 = RetryWithNextGrasp("Retry", grasp2, other, max_attempts=10, num_candidates=lambda: 2)
+        done(other)
+        retry2 = RetryWithNextGrasp("Retry", Move("Grasp", other, 1, targets=["t"]), other, max_attempts=10,
+                                    num_candidates=lambda: 2)
         statuses = [tick_once(retry2) for _ in range(6)]
         assert Status.FAILURE in statuses and "no grasp candidate left" in retry2.feedback_message
     finally:
@@ -140,14 +227,14 @@ def test_retry_gives_up_after_max_attempts_or_candidates(board):
 
 
 def test_active_path_of_a_fresh_and_a_finished_tree(board):
-    root = seq("Root", Wait("Settle", 1))
+    root = seq("Root", Pause("Settle", board, 1))
     assert active_path(root) == "Root"
     tick_once(root)
     assert active_path(root) == "Root > Settle"
 
 
 def test_runner_reset_starts_over(board):
-    runner = TreeRunner(seq("Root", Wait("A", 1), Wait("B", 5)))
+    runner = TreeRunner(seq("Root", Pause("A", board, 1), Pause("B", board, 5)))
     for _ in range(3):
         runner.tick()
     assert runner.active_path() == "Root > B"
@@ -157,9 +244,10 @@ def test_runner_reset_starts_over(board):
 
 
 def test_render_writes_png_and_svg(tmp_path, board):
-    root = sel("Root", Condition("Open?", lambda: False),
-               seq("Open", RetryWithNextGrasp("Retry", GripperAction("Grasp", board, lambda: ["t"], lambda: False, 3),
-                                              board, 2), Wait("Close gripper", 3)))
+    done(board)
+    root = sel("Root", Always("Open?", board, False),
+               seq("Open", RetryWithNextGrasp("Retry", Move("Grasp", board, 3, targets=["t"]), board, 2),
+                   Settle("Close gripper", board, 3)))
     tick_once(root)
     png = render_tree(root, tmp_path / "tree.png", use_dot=False)
     data = png.read_bytes()

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from az_manipulator.behavior.leaves import Action, MotionCommand
+from az_manipulator.behavior.behaviours import MotionBehaviour
+from az_manipulator.behavior.leaves import MotionCommand
 from az_manipulator.obs_format import ObservationError, agent_layout
 from az_manipulator.planning.ik import GripperTarget
 from az_manipulator.policies.base import Policy
@@ -19,6 +20,21 @@ def fake_obs(n_points=100, k=3):
                                            "seg": np.zeros((n_points, k), bool)}}
 
 
+class Publish(MotionBehaviour):
+    """Publishes ``command_fn()`` every tick (never done)."""
+    READS = ("q",)
+
+    def __init__(self, name, board, command_fn):
+        super().__init__(name, board, budget_steps=50)
+        self.command_fn = command_fn
+
+    def done(self):
+        return False
+
+    def command(self):
+        return self.command_fn()
+
+
 class JointTargetPolicy(Policy):
     """Drives the height actuator to 0.8 m."""
 
@@ -30,7 +46,7 @@ class JointTargetPolicy(Policy):
             q = board.get("q").copy()
             q[3] = 0.8
             return MotionCommand(source="Raise", joint_target=q, fingers={"right": "open"})
-        return Action("Raise", board, command, lambda: False, budget_steps=50)
+        return Publish("Raise", board, command)
 
 
 class FarTargetPolicy(Policy):
@@ -45,7 +61,7 @@ class FarTargetPolicy(Policy):
         def command():
             return MotionCommand(source="Reach", gripper_targets=(GripperTarget("right", np.array([10.0, 0, 1.0])),),
                                  options={"movable": mask})
-        return Action("Reach", board, command, lambda: False, budget_steps=50)
+        return Publish("Reach", board, command)
 
 
 def test_pipeline_turns_a_joint_target_into_an_action():

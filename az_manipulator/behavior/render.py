@@ -9,7 +9,6 @@ import py_trees
 from py_trees.common import Status
 
 from az_manipulator.behavior.behaviours import ConditionBehaviour
-from az_manipulator.behavior.leaves import Condition
 from az_manipulator.behavior.runner import root_of
 
 STATUS_COLOURS = {Status.SUCCESS: "#2e7d32", Status.FAILURE: "#c62828", Status.RUNNING: "#1565c0",
@@ -26,7 +25,7 @@ def kind_of(node: py_trees.behaviour.Behaviour) -> tuple[str, str]:
         return "||", "#f3e5f5"
     if isinstance(node, py_trees.decorators.Decorator):
         return "deco", "#fffde7"
-    if isinstance(node, (Condition, ConditionBehaviour)):
+    if isinstance(node, ConditionBehaviour):
         return "cond", "#e8f5e9"
     return "", "#eeeeee"
 

@@ -5,7 +5,6 @@ import py_trees
 from py_trees.common import Status
 
 from az_manipulator.behavior.behaviours import ConditionBehaviour
-from az_manipulator.behavior.leaves import Condition
 
 
 class _FailureRecorder(py_trees.visitors.VisitorBase):
@@ -18,7 +17,7 @@ class _FailureRecorder(py_trees.visitors.VisitorBase):
         self.message: str | None = None
 
     def run(self, behaviour: py_trees.behaviour.Behaviour) -> None:
-        if behaviour.status == Status.FAILURE and not behaviour.children and not isinstance(behaviour, (Condition, ConditionBehaviour)):
+        if behaviour.status == Status.FAILURE and not behaviour.children and not isinstance(behaviour, ConditionBehaviour):
             self.name = behaviour.name
             self.message = f"{behaviour.name}: {behaviour.feedback_message}" if behaviour.feedback_message \
                 else behaviour.name

@@ -1,7 +1,7 @@
 """Recorded observations with the simulator's ground truth, as ``.npz`` files (``tests/data/``).
 
 Sim-free on purpose: tests and offline policy checks replay these without SAPIEN. The
-recorder (``az_manipulator/recording.py``, the ``az-manipulator record`` command) writes them.
+recorder (``az_manipulator/sim/recording.py``, the ``az-manipulator record`` command) writes them.
 
 One file is one episode: a JSON ``meta`` (task, split, model id, level, joint type...) and
 frames, each a challenge observation (``agent`` and a downsampled ``pointcloud`` keeping every

@@ -17,6 +17,7 @@ from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
 
 from az_manipulator.config import load_config
 from az_manipulator.planning.robot_model import RobotModel, tcp_link
+from az_manipulator.robot_geometry import BASE_XY, BASE_YAW, HEIGHT
 
 APPROACH_AXIS = np.array([0.0, 0.0, 1.0])  # gripper approach direction in the TCP frame
 LIMIT_SLACK = 1e-9  # numerical slack when re-checking joint limits
@@ -167,9 +168,9 @@ class RobotKinematics:
                    sides: tuple[str, ...] | None = None) -> np.ndarray:
         """Which action-order joints IK may move. Fingers never: they are not kinematic targets."""
         mask = np.zeros(self.nq, bool)
-        mask[0:2] = base
-        mask[2] = yaw
-        mask[3] = height
+        mask[BASE_XY] = base
+        mask[BASE_YAW] = yaw
+        mask[HEIGHT] = height
         for s in (self.sides if sides is None else sides):
             mask[self.model.arm_joint_indices(s)] = True
         return mask
@@ -177,7 +178,7 @@ class RobotKinematics:
     def _cost_weights(self) -> np.ndarray:
         w = self.config.cost_weights
         weights = np.full(self.nq, w.arm)
-        weights[0:2], weights[2], weights[3] = w.base_xy, w.base_yaw, w.height
+        weights[BASE_XY], weights[BASE_YAW], weights[HEIGHT] = w.base_xy, w.base_yaw, w.height
         return weights
 
     # --- forward kinematics ----------------------------------------------------------------

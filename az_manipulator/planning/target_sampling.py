@@ -5,6 +5,7 @@ import numpy as np
 
 from az_manipulator.planning.ik import GripperTarget, RobotKinematics
 from az_manipulator.planning.robot_model import tcp_link
+from az_manipulator.robot_geometry import BASE_XY, BASE_YAW, HEIGHT
 
 
 def sample_configuration(kin: RobotKinematics, q_start: np.ndarray, rng: np.random.Generator,
@@ -13,9 +14,9 @@ def sample_configuration(kin: RobotKinematics, q_start: np.ndarray, rng: np.rand
     """A joint vector within ``+-`` the given spreads of ``q_start``, inside the joint limits."""
     m = kin.model
     q = np.asarray(q_start, float).copy()
-    q[0:2] += rng.uniform(-base_m, base_m, 2)
-    q[2] += rng.uniform(-yaw_rad, yaw_rad)
-    q[3] += rng.uniform(-height_m, height_m)
+    q[BASE_XY] += rng.uniform(-base_m, base_m, 2)
+    q[BASE_YAW] += rng.uniform(-yaw_rad, yaw_rad)
+    q[HEIGHT] += rng.uniform(-height_m, height_m)
     for s in kin.sides:
         idx = m.arm_joint_indices(s)
         q[idx] += rng.uniform(-arm_rad, arm_rad, len(idx))

@@ -169,27 +169,3 @@ def non_finite_target(command: MotionCommand) -> str | None:
         if t.rotation is not None and not np.all(np.isfinite(np.asarray(t.rotation, float))):
             return f"{t.side} gripper rotation"
     return None
-
-
-class MotionsBase:
-    """Base of a policy's leaf builders: shorthands to the policy's config, board and state.
-    Looked up per call, since ``reset()`` makes a new board."""
-
-    def __init__(self, policy):
-        self.p = policy
-
-    @property
-    def cfg(self):
-        return self.p.cfg
-
-    @property
-    def board(self):
-        return self.p.board
-
-    def q(self) -> np.ndarray:
-        return self.board.get("q")
-
-    def held_target(self) -> np.ndarray:
-        """Where the robot was last sent (not where it sagged to): the joint target to keep."""
-        return (self.p.q_target if self.p.q_target is not None else self.q()).copy()
-

@@ -270,7 +270,7 @@ class PreGrasp(CabinetMotion):
         seed[BASE_XY] = 0.0
         seed[HEIGHT] = 0.0
         p_W_tcp = kin.tcp_pose(seed, SIDE)[:3, 3]  # start arm, base at the origin with this heading
-        seed[BASE_XY] = p_W[0:2] - p_W_tcp[0:2]
+        seed[BASE_XY] = p_W[:2] - p_W_tcp[:2]  # x, y of two points
         seed[HEIGHT] = float(np.clip(p_W[2] - p_W_tcp[2], *HEIGHT_RANGE_M))
         return seed
 
