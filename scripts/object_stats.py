@@ -6,8 +6,8 @@ the policies, measured the same way on both.
 
 Each object is reset once per target (a cabinet: each target link of the model; a bucket: once)
 with the robot at its start pose, and measured from the rendered challenge point cloud (what a
-policy sees: the handle and target-link masks) plus the joint's limits and axis from the
-simulator. Handle geometry comes from the visible handle points, in the cabinet's frame (front
+policy sees: the handle and target-link masks; a bucket's rim by the MoveBucket policy's own
+estimator) plus the joint's limits and axis from the simulator. Handle geometry comes from the visible handle points, in the cabinet's frame (front
 face towards -x): length = longest extent, thickness = shortest, standoff = how far the handle
 stands out of the link's front face. A handle type: ``knob`` (length under
 ``KNOB_MAX_LENGTH_M``), ``flush`` (standoff under ``FLUSH_MAX_STANDOFF_M``), else ``bar``.
@@ -34,7 +34,6 @@ KNOB_MAX_LENGTH_M = 0.05  # a handle shorter than this along its longest side is
 FLUSH_MAX_STANDOFF_M = 0.012  # a handle standing out less than this is flush (nothing to hook behind)
 FLOOR_Z_M = 0.005  # object points: above the floor
 CLUSTER_CELL_M = 0.02  # handle points on cells this size, 26-connected, give the handle count
-RIM_SLICE_M = 0.015  # a bucket's rim: its points within this of the top
 
 
 def parse_args(argv=None):
@@ -148,18 +147,17 @@ def measure_cabinet(env, obs, task: str) -> dict:
 
 
 def measure_bucket(env, obs) -> dict:
+    """The rim as the MoveBucket policy perceives it (its own estimator), and the bucket's top."""
+    from az_manipulator.perception.cloud import split_observation
+    from az_manipulator.policies.bucket.perception import bucket_points, estimate_rim
+
     u = env.unwrapped
-    pts = object_points(obs["pointcloud"], robot_col=0)
-    centre = np.asarray(u.bucket_pose().p, float)
-    near = pts[np.hypot(pts[:, 0] - centre[0], pts[:, 1] - centre[1]) < 0.6] if len(pts) else pts
-    row = dict(model=u.model_id, target="bucket", object_points=len(near))
-    if len(near) < 20:
-        return {**row, "height_m": np.nan, "top_diameter_m": np.nan, "rim_thickness_m": np.nan}
-    top = float(np.percentile(near[:, 2], 99.5))
-    rim = near[near[:, 2] > top - RIM_SLICE_M]
-    r = np.hypot(rim[:, 0] - np.median(rim[:, 0]), rim[:, 1] - np.median(rim[:, 1]))
-    row.update(height_m=top, top_diameter_m=2 * float(np.percentile(r, 95)),
-               rim_thickness_m=float(np.percentile(r, 95) - np.percentile(r, 5)))
+    pts = bucket_points(split_observation(obs, "MoveBucket"))
+    rim = estimate_rim(pts)
+    row = dict(model=u.model_id, target="bucket", object_points=len(pts),
+               top_m=float(np.max(pts[:, 2])) if len(pts) else np.nan, rim_seen=bool(rim.seen))
+    row.update(rim_height_m=rim.height_m, rim_diameter_m=2 * rim.radius_m, rim_thickness_m=rim.thickness_m,
+               rim_graspable=bool(rim.graspable) if rim.seen else "unseen")
     return row
 
 
@@ -217,8 +215,8 @@ NUMERIC = {"drawer": ["size_max_m", "height_m", "range", "handle_points", "link_
                       "handle_thickness_m", "handle_standoff_m", "handle_z_m", "handle_count"],
            "door": ["size_max_m", "height_m", "range", "handle_points", "link_points", "handle_length_m",
                     "handle_thickness_m", "handle_standoff_m", "handle_z_m", "handle_count"],
-           "bucket": ["height_m", "top_diameter_m", "rim_thickness_m", "object_points"]}
-CATEGORIES = {"drawer": ["handle_type"], "door": ["handle_type", "hinge"], "bucket": []}
+           "bucket": ["top_m", "rim_height_m", "rim_diameter_m", "rim_thickness_m", "object_points"]}
+CATEGORIES = {"drawer": ["handle_type"], "door": ["handle_type", "hinge"], "bucket": ["rim_graspable"]}
 UNITS = {"range": {"drawer": "m (travel)", "door": "rad"}}
 
 
