@@ -20,7 +20,7 @@ from az_manipulator.evaluation.episode import InvalidAction, check_action
 from az_manipulator.evaluation.levels import LevelSpecError, parse_levels, read_level_file
 from az_manipulator.evaluation.metrics import wilson_interval
 from az_manipulator.evaluation.policy_loading import CHALLENGE, MANISKILL2, interface_of
-from test_evaluation_support import CRASH_LEVEL, FAKE_ENV, FAKE_MAX_STEPS, ManiSkill2Policy, SUPPORT
+from test_evaluation_support import CRASH_LEVEL, RESET_FAIL_LEVEL, FAKE_ENV, FAKE_MAX_STEPS, ManiSkill2Policy, SUPPORT
 
 TESTS_DIR = Path(__file__).resolve().parent
 REPO = TESTS_DIR.parent
@@ -196,6 +196,17 @@ def test_bad_action_fails_the_episode_with_a_clear_reason(tmp_path, capsys, poli
     err = by_level(tmp_path)[1]["error"]
     assert err["where"] == "check_action" and expected in err["reason"]
     assert err["reason"].startswith("invalid action:") and expected in out
+
+
+def test_a_failed_reset_reports_no_state_of_the_episode_before(tmp_path, capsys):
+    levels = f"{RESET_FAIL_LEVEL - 1},{RESET_FAIL_LEVEL}"  # one worker: the same policy plays both
+    rc, _, _ = run_cli(capsys, tmp_path, "--levels", levels, "--workers", "1")
+    assert rc == 0
+    recs = by_level(tmp_path)
+    before, failed = recs[RESET_FAIL_LEVEL - 1], recs[RESET_FAIL_LEVEL]
+    assert before["behavior_state"] == f"step-{before['steps']}"
+    assert failed["error"]["where"] == "env_reset" and "cannot serve" in failed["error"]["message"]
+    assert failed["behavior_state"] is None and failed["failure_reason"] is None
 
 
 def test_simulator_crash_gets_a_fresh_env(tmp_path, capsys):

@@ -20,6 +20,7 @@ FAKE_ID = "FakeTask-v0"
 FAKE_ENV = f"test_evaluation_support:{FAKE_ID}"
 FAKE_MAX_STEPS = 12
 CRASH_LEVEL = 13
+RESET_FAIL_LEVEL = 17  # reset() raises, as a real model that cannot serve the task does
 SUPPORT = "test_evaluation_support"
 
 
@@ -60,6 +61,8 @@ class FakeTaskEnv(gym.Env):
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
+        if int(seed) == RESET_FAIL_LEVEL:
+            raise ValueError("fake model cannot serve the task")
         self.level, self.t = int(seed), 0
         return self._obs(), self._info(False)
 

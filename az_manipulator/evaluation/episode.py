@@ -103,6 +103,8 @@ def run_episode(env, policy, task: dict, record: dict, video=None) -> dict:
     record["started_at"] = round(time.time(), 3)
     start = time.perf_counter()
     phase = "env_reset"
+    played = False  # the policy saw this episode (a failed reset leaves it on the last one's state)
+    record["model_id"] = task.get("model")  # a folder's model, known even if its reset fails
     try:
         obs, info = env.reset(seed=level, options={"model_id": task["model"]} if task.get("model") else None)
         record["model_id"] = json_safe(info.get("model_id"))
@@ -111,6 +113,7 @@ def run_episode(env, policy, task: dict, record: dict, video=None) -> dict:
         phase = "policy_reset"
         policy.bind_env(env)
         policy.reset(obs)
+        played = True
         for _ in range(max_steps):
             phase = "act"
             t = time.perf_counter()
@@ -135,8 +138,9 @@ def run_episode(env, policy, task: dict, record: dict, video=None) -> dict:
     record["flags"] = flags_of(info)
     record["success"] = bool(record["flags"].get("success", False)) and record["error"] is None
     record["act_latency"] = latency_stats(latencies)
-    record["behavior_state"] = _safe(policy.behavior_state)
-    record["failure_reason"] = _safe(policy.failure_reason)
+    if played:
+        record["behavior_state"] = _safe(policy.behavior_state)
+        record["failure_reason"] = _safe(policy.failure_reason)
     return record
 
 
