@@ -12,6 +12,14 @@ handle:                       # merging the target handle's points (the first fr
   face_radius_m: 0.12         # front face = link points within this y-z radius of the handle
   round_ratio: 1.6            # extents closer than this ratio: a knob, both grasp directions equal
   never_seen_steps: 60
+  cluster_cell_m: 0.04        # two knobs 25 cm apart are two handles; a sparsely seen bar stays one
+look:                         # a handle too small to see from the start pose (1-3 pixels)
+  search: approach            # drive closer to the target link and look again
+  wait_steps: 10              # the merge's min_steps: by then a visible handle is ready
+  min_points: 8               # fewer merged handle points: too few for its extent and grasps
+  distance_m: 1.0             # base this far from the link (the start is 1.6-1.8 m from the cabinet)
+  reached_m: 0.05
+  settle_steps: 6             # merge this many steps there before going on
 grasp:
   style: hook                # pads behind the bar or knob: pulling presses it onto them (a pinch holds
                              # only friction: the finger drives squeeze ~6 N on a 12 mm bar)
@@ -23,6 +31,7 @@ grasp:
   along_fraction: 0.6
   max_opening_m: 0.07         # Panda opens 0.08; leave room for the estimate's noise
   slab_m: 0.01
+  width_trim_pct: 1.0         # the span across the fingers from the 1st to the 99th percentile
   cross_penalty_m: 0.15
   knob_closing: horizontal    # a knob on a door: fingers either side of the post, across the swing (a sideways slip is blocked)
   max_candidates: 8
@@ -53,7 +62,8 @@ tree:
 door:
   swing: arc                  # the hand follows an arc about the hinge, whole-body IK
   panel_thickness_m: 0.02     # hinge line this far behind the door's front face (panels: 15-25 mm)
-  goal_rad: 1.95              # the widest doors open 2.1 rad; success needs 90 % of the range
+  goal_rad: 2.83              # 90 % of pi, the widest a hinge opens (real fridges: 0 to pi): a narrower
+                              # door is open when it stops at its limit beyond min_open_rad, never before
   min_open_rad: 1.45          # a door that stops beyond this is at its limit (the narrowest: pi/2)
   stall_steps: 5
   stall_rad: 0.02

@@ -3,7 +3,12 @@
 # edge and pry the door with the base. Everything not below is as in default.yaml.
 base: default
 variant: paper
+handle:
+  cluster_cell_m: null        # the seed took the handle mask as one handle
+look:
+  search: hold                # the seed waits where it stands
 grasp:
+  width_trim_pct: 0.0         # the full span of the points
   style: pinch                # the seed: an antipodal grasp, pads on the handle's middle
   knob_closing: vertical      # the seed had no preference: the start wrist roll
 motion:
@@ -12,6 +17,7 @@ motion:
 tree:
   release_at_end: false       # keep holding once open
 door:
+  goal_rad: 1.95              # as the seed-faithful tree was measured (default: 0.9 pi)
   swing: base                 # the seed: the base drives diagonally, the arm is frozen, then pries
   max_pull_steps: 80
   push: base                  # the seed: pry with the base, arm frozen

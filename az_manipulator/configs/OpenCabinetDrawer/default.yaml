@@ -11,6 +11,14 @@ handle:                       # merging the target handle's points (the first fr
   face_radius_m: 0.12         # front face = link points within this y-z radius of the handle
   round_ratio: 1.6            # extents closer than this ratio: a knob, both grasp directions equal
   never_seen_steps: 60
+  cluster_cell_m: 0.04        # two knobs 25 cm apart are two handles; a sparsely seen bar stays one
+look:                         # a handle too small to see from the start pose (1-3 pixels)
+  search: approach            # drive closer to the target link and look again
+  wait_steps: 10              # the merge's min_steps: by then a visible handle is ready
+  min_points: 8               # fewer merged handle points: too few for its extent and grasps
+  distance_m: 1.0             # base this far from the link (the start is 1.6-1.8 m from the cabinet)
+  reached_m: 0.05
+  settle_steps: 6             # merge this many steps there before going on
 grasp:
   style: hook                # pads behind the bar or knob: pulling presses it onto them (a pinch holds
                              # only friction: the finger drives squeeze ~6 N on a 12 mm bar)
@@ -22,6 +30,7 @@ grasp:
   along_fraction: 0.6
   max_opening_m: 0.07         # Panda opens 0.08; leave room for the estimate's noise
   slab_m: 0.01
+  width_trim_pct: 1.0         # the span across the fingers from the 1st to the 99th percentile
   cross_penalty_m: 0.15
   knob_closing: vertical      # a knob on a drawer: fingers above and below (the start wrist roll)
   max_candidates: 8
@@ -57,5 +66,9 @@ drawer:
   stall_steps: 4
   stall_m: 0.008
   max_travel_m: 0.7
+  pinch_pull: true            # real handles stand 1-2 cm off the front: no room to hook behind them
+  pinch_speed_m_s: 0.12       # a pinch holds ~6 N a finger by friction: pull gently ...
+  pinch_lead_m: 0.015
+  pinch_stall_m: 0.004        # ... and call it stalled only below half the usual pace
   slip_check: true
   slip_m: 0.04                # hand 4 cm farther back than the drawer front: the handle is lost

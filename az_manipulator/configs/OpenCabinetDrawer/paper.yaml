@@ -3,7 +3,12 @@
 # failed attempt takes the next one. Everything not below is as in default.yaml.
 base: default
 variant: paper
+handle:
+  cluster_cell_m: null        # the seed took the handle mask as one handle
+look:
+  search: hold                # the seed waits where it stands
 grasp:
+  width_trim_pct: 0.0         # the full span of the points
   style: pinch                # the seed: an antipodal grasp, pads on the handle's middle
 motion:
   grasp_arm_only: false       # the seed: whole-body IK throughout
@@ -12,4 +17,5 @@ tree:
   release_at_end: false       # keep holding once open
 drawer:
   pull: base                  # the seed: drive the base back, arm frozen
+  pinch_pull: false           # the seed pulled every grasp alike
   slip_check: false           # the seed pulled on without checking the grasp

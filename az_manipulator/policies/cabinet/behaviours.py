@@ -202,6 +202,61 @@ class FindHandle(HoldStill):
         return self.episode.references_ready()
 
 
+class LookCloser(FindHandle):
+    """:class:`FindHandle` that looks again from nearer when the handle is too small to see.
+
+    After ``look.wait_steps`` with fewer than ``look.min_points`` merged handle points (a knob
+    1.7 m away covers 1-3 pixels: enough to count as "in view", too few for its extent or a
+    grasp), the base drives straight towards the target link's centroid until it is
+    ``look.distance_m`` from it, arm and yaw held, and merges ``look.settle_steps`` more steps
+    there. Points are merged in the world frame, so what was seen on the way counts too."""
+
+    def __init__(self, name: str, board, robot, cfg, budget_steps: int):
+        super().__init__(name, board, robot, cfg, budget_steps)
+        self.p_W_goal: np.ndarray | None = None  # base x, y to look from; None: looking from here
+        self.decided = False
+        self.settled = 0  # steps merged since the base arrived
+
+    def start(self) -> None:
+        super().start()
+        self.p_W_goal, self.decided, self.settled = None, False, 0
+
+    def observe(self) -> None:
+        look, e = self.cfg.look, self.episode
+        if not self.decided and self.steps >= look.wait_steps:
+            self.decided = True
+            link = e.face_points.points
+            if len(e.handle_points) < look.min_points and len(link):
+                self.p_W_goal = self._viewpoint(link[:, :2].mean(axis=0))
+        if self.p_W_goal is not None and np.linalg.norm(self.q()[BASE_XY] - self.p_W_goal) <= look.reached_m:
+            self.settled += 1
+
+    def _viewpoint(self, p_W_link: np.ndarray) -> np.ndarray | None:
+        """Base x, y ``distance_m`` short of the link on the line from the base; None if nearer already."""
+        p_W_base = self.q()[BASE_XY]
+        to_link = p_W_link - p_W_base
+        dist = float(np.linalg.norm(to_link))
+        if dist <= self.cfg.look.distance_m + self.cfg.look.reached_m:
+            return None
+        return p_W_link - to_link / dist * self.cfg.look.distance_m
+
+    def done(self) -> bool:
+        if not self.episode.references_ready():
+            return False
+        if len(self.episode.handle_points) >= self.cfg.look.min_points:
+            return True
+        if self.p_W_goal is None:  # nowhere nearer to look from: as FindHandle
+            return self.decided
+        return self.settled >= self.cfg.look.settle_steps
+
+    def command(self) -> MotionCommand:
+        if self.p_W_goal is None:
+            return super().command()
+        q = self.q_hold.copy()
+        q[BASE_XY] = self.p_W_goal
+        return self.hold_cmd(q, self.fingers)
+
+
 class NothingHeld(CabinetBehaviour, ConditionBehaviour):
     """The fingers have not closed on the handle since it was last merged."""
 

@@ -19,6 +19,20 @@ class HandlePerception:
     face_radius_m: float  # link points within this y-z radius of the handle give the front face
     round_ratio: float  # extent ratio below which a handle counts as round (a knob): both grasps
     never_seen_steps: int  # give up looking for the handle after this many steps
+    cluster_cell_m: float | None  # handle points on cells this size, 26-connected: a front with two
+    # knobs shows two groups, and only the larger is the handle grasped (None: all points, the seed)
+
+
+@dataclass
+class LookParams:
+    """Looking again when the handle is too small to estimate (a knob 1.7 m away covers 1-3 pixels)."""
+    search: Literal["hold", "approach"]  # hold: wait where the robot stands (the seed); approach: once
+    # the wait is over with too few handle points, drive the base closer to the target link
+    wait_steps: int  # hold this long before deciding (the handle's merge needs min_steps anyway)
+    min_points: int  # fewer merged handle points than this after the wait: go closer
+    distance_m: float  # the base stops this far (horizontally) from the target link's centroid
+    reached_m: float  # the base counts as there within this
+    settle_steps: int  # then merge this many more steps before the handle counts as found
 
 
 @dataclass
@@ -34,6 +48,8 @@ class GraspParams:
     along_fraction: float  # ... within this fraction of the handle's half-length of its centre
     max_opening_m: float  # widest object the fingers take (Panda: 0.08)
     slab_m: float  # points within this distance of a candidate centre decide its width
+    width_trim_pct: float  # ... from this percentile to 100 minus it (strays of a cloud merged from
+    # several viewpoints left out; 0: the full span, the seed)
     cross_penalty_m: float  # score penalty (as if this far from the centroid) for closing along the long axis
     knob_closing: Literal["horizontal", "vertical"]  # which way the fingers close on a knob first
     max_candidates: int
@@ -68,6 +84,10 @@ class DrawerParams:
     stall_steps: int  # ... and the opening grown by less than stall_m over this many steps
     stall_m: float
     max_travel_m: float  # stop pulling after this much commanded travel (no drawer is deeper)
+    pinch_pull: bool  # a pinched handle (fingers stopped on a bar) is pulled gently (the seed: no)
+    pinch_speed_m_s: float  # ... this fast
+    pinch_lead_m: float  # ... this far ahead at most
+    pinch_stall_m: float  # ... and stalls below this growth over stall_steps
     slip_check: bool  # fail the pull (-> next grasp) when the hand no longer takes the drawer along
     slip_m: float  # ... i.e. the TCP travelled this much farther than the drawer front
 
@@ -120,6 +140,7 @@ class TreeParams:
 class CabinetPolicyConfig:
     variant: str
     handle: HandlePerception
+    look: LookParams
     grasp: GraspParams
     motion: MotionParams
     tree: TreeParams

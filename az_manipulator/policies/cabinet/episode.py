@@ -14,6 +14,7 @@ from typing import Literal
 
 import numpy as np
 
+from az_manipulator.perception.cloud import largest_cluster
 from az_manipulator.planar import rot_z
 from az_manipulator.policies.cabinet import opening as O
 from az_manipulator.policies.cabinet import perception as P
@@ -126,6 +127,9 @@ class CabinetEpisode:
 
     def _update_handle(self) -> None:
         pts = self.handle_points.points
+        cell = self.cfg.handle.cluster_cell_m
+        if cell is not None and len(pts):
+            pts = pts[largest_cluster(pts, cell)]  # one of several knobs, not the gap between them
         if self.kind == "door" and self.hinge is not None and self.handle_angle != 0.0:
             # Work in the closed door's frame: the candidates assume a front in a y-z plane.
             pts = O.rotate_about_hinge(pts, self.hinge, -self.handle_angle)

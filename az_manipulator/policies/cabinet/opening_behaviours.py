@@ -22,6 +22,9 @@ from az_manipulator.policies.cabinet.opening import Hinge, PushGeometry, rotate_
 from az_manipulator.robot_geometry import BASE_XY
 
 
+PINCH_CLOSED_FURTHER_M = 0.004  # a pinch's fingers closed this much past where they stopped: the part slid out
+
+
 class OpeningMotion(CabinetMotion):
     """A motion that leads the target open. Per tick, :meth:`observe` records what the tick
     found (the target at its limit on the episode; one more IK result in the failure streak),
@@ -52,7 +55,11 @@ class OpeningMotion(CabinetMotion):
         """The target stopped although we keep leading it, and it is open enough to be at its limit."""
         p = self.progress()
         return (self.steps >= self.stall_steps + 2 and p is not None and p >= self.min_open
-                and self.episode.stalled(self.stall_steps, self.stall_eps))
+                and self.episode.stalled(self.stall_steps, self.stall_eps) and not self.grip_lost())
+
+    def grip_lost(self) -> bool:
+        """The target stopped because the hand lost it, not at a limit (a stall then is no limit)."""
+        return False
 
     def slipped(self) -> str | None:
         return None
@@ -103,19 +110,39 @@ class PullDrawer(OpeningMotion):
         self.p_W0 = self.R_WG = self.q0 = None  # hand and joint target when the pull started
         self.s_m = 0.0  # commanded travel
         self.open0_m = 0.0  # drawer opening when the pull started
+        self.pinched = False
+        self.width0_m = 0.0  # finger opening when the pull started
+        self.speed_m_s = self.lead_m = 0.0  # this pull's pace and lead (a pinch: gentler)
 
     def start(self) -> None:
-        X = self.X_WG()
-        grasp = self.episode.X_WG_grasp
+        X, d, e = self.X_WG(), self.cfg.drawer, self.episode
+        grasp = e.X_WG_grasp
         self.p_W0 = X[:3, 3].copy()
         self.R_WG = grasp[1] if grasp else X[:3, :3].copy()
-        self.s_m, self.q0, self.open0_m = 0.0, self.held_target(), self.episode.progress or 0.0
+        self.s_m, self.q0, self.open0_m = 0.0, self.held_target(), e.progress or 0.0
+        # Fingers stopped on a bar (not closed behind it, not round a knob's post): a pinch, held by
+        # friction only (real handles often stand too close to the front to hook). Pull it gently,
+        # and judge a stall by the gentler pull's pace.
+        self.width0_m = self.read(FINGER_WIDTH)
+        self.pinched = (self.width0_m >= self.cfg.motion.min_hold_width_m and e.handle is not None
+                        and not e.handle.is_round(self.cfg.handle.round_ratio))
+        gentle = self.pinched and d.pinch_pull
+        self.speed_m_s, self.lead_m = (d.pinch_speed_m_s, d.pinch_lead_m) if gentle else (d.pull_speed_m_s, d.lead_m)
+        self.stall_eps = d.pinch_stall_m if gentle else d.stall_m
 
     def travelled(self) -> float:
         return float(self.p_W0[0] - self.X_WG()[0, 3])
 
     def opened(self) -> float:
         return (self.episode.progress or 0.0) - self.open0_m
+
+    def grip_lost(self) -> bool:
+        """A pinch whose fingers closed past the bar, or a hand halfway to a slip ahead of the front."""
+        d = self.cfg.drawer
+        if not d.slip_check:
+            return False
+        fingers_closed = self.pinched and self.read(FINGER_WIDTH) < self.width0_m - PINCH_CLOSED_FURTHER_M
+        return fingers_closed or self.travelled() - self.opened() > d.slip_m / 2
 
     def slipped(self) -> str | None:
         d = self.cfg.drawer
@@ -124,9 +151,8 @@ class PullDrawer(OpeningMotion):
         return None
 
     def advance(self) -> None:
-        d = self.cfg.drawer
-        self.s_m = min(self.s_m + d.pull_speed_m_s * self.robot.dt_s, self.travelled() + d.lead_m,
-                       self.opened() + 2 * d.lead_m, d.max_travel_m)
+        self.s_m = min(self.s_m + self.speed_m_s * self.robot.dt_s, self.travelled() + self.lead_m,
+                       self.opened() + 2 * self.lead_m, self.cfg.drawer.max_travel_m)
 
 
 class PullDrawerWholeBody(PullDrawer):

@@ -19,7 +19,7 @@ import py_trees
 from az_manipulator.behavior.blackboard import FeatureBoard
 from az_manipulator.behavior.retry import RetryWithNextGrasp
 from az_manipulator.policies.cabinet.behaviours import (CabinetRobot, CloseGripper, FindHandle, Grasp, HoldStill,
-                                                        PreGrasp, let_go)
+                                                        LookCloser, PreGrasp, let_go)
 from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
 from az_manipulator.policies.cabinet.opening_behaviours import (PULL_DRAWER, PUSH_DOOR, SWING_DOOR, DoorAjar,
                                                                 DoorOpen, GoRoundEdge, ReachBehindDoor)
@@ -49,7 +49,10 @@ def _root(name: str, steps: list, board, robot, cfg) -> py_trees.behaviour.Behav
 
 
 def _find(board, robot, cfg) -> FindHandle:
-    return FindHandle("FindHandle", board, robot, cfg, cfg.handle.never_seen_steps)
+    """Find the handle from the start pose (``look.search: hold``, the seed) or look again from
+    nearer when it is too small to see (``approach``)."""
+    find = LookCloser if cfg.look.search == "approach" else FindHandle
+    return find("FindHandle", board, robot, cfg, cfg.handle.never_seen_steps)
 
 
 def drawer_tree(board: FeatureBoard, robot: CabinetRobot, cfg: CabinetPolicyConfig) -> py_trees.behaviour.Behaviour:
