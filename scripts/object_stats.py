@@ -150,11 +150,13 @@ def measure_bucket(env, obs) -> dict:
     """The rim as the MoveBucket policy perceives it (its own estimator), and the bucket's top."""
     from az_manipulator.perception.cloud import split_observation
     from az_manipulator.policies.bucket.perception import bucket_points, estimate_rim
+    from az_manipulator.sim.single import only
 
     u = env.unwrapped
     pts = bucket_points(split_observation(obs, "MoveBucket"))
     rim = estimate_rim(pts)
-    row = dict(model=u.model_id, target="bucket", object_points=len(pts),
+    mass_kg = sum(link.get_mass() for link in only(u.bucket).get_links())  # what the arms must lift
+    row = dict(model=u.model_id, target="bucket", object_points=len(pts), mass_kg=float(mass_kg),
                top_m=float(np.max(pts[:, 2])) if len(pts) else np.nan, rim_seen=bool(rim.seen))
     row.update(rim_height_m=rim.height_m, rim_diameter_m=2 * rim.radius_m, rim_thickness_m=rim.thickness_m,
                rim_graspable=bool(rim.graspable) if rim.seen else "unseen")
@@ -215,7 +217,7 @@ NUMERIC = {"drawer": ["size_max_m", "height_m", "range", "handle_points", "link_
                       "handle_thickness_m", "handle_standoff_m", "handle_z_m", "handle_count"],
            "door": ["size_max_m", "height_m", "range", "handle_points", "link_points", "handle_length_m",
                     "handle_thickness_m", "handle_standoff_m", "handle_z_m", "handle_count"],
-           "bucket": ["top_m", "rim_height_m", "rim_diameter_m", "rim_thickness_m", "object_points"]}
+           "bucket": ["top_m", "rim_height_m", "rim_diameter_m", "rim_thickness_m", "object_points", "mass_kg"]}
 CATEGORIES = {"drawer": ["handle_type"], "door": ["handle_type", "hinge"], "bucket": ["rim_graspable"]}
 UNITS = {"range": {"drawer": "m (travel)", "door": "rad"}}
 

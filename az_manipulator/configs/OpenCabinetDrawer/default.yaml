@@ -67,8 +67,7 @@ drawer:
   stall_m: 0.008
   max_travel_m: 0.7
   pinch_pull: true            # real handles stand 1-2 cm off the front: no room to hook behind them
-  pinch_speed_m_s: 0.12       # a pinch holds ~6 N a finger by friction: pull gently ...
-  pinch_lead_m: 0.015
+  pinch_speed_m_s: 0.12       # a pinch holds ~6 N a finger by friction: pull at half the pace ...
   pinch_stall_m: 0.004        # ... and call it stalled only below half the usual pace
   slip_check: true
   slip_m: 0.04                # hand 4 cm farther back than the drawer front: the handle is lost

@@ -85,8 +85,8 @@ class DrawerParams:
     stall_m: float
     max_travel_m: float  # stop pulling after this much commanded travel (no drawer is deeper)
     pinch_pull: bool  # a pinched handle (fingers stopped on a bar) is pulled gently (the seed: no)
-    pinch_speed_m_s: float  # ... this fast
-    pinch_lead_m: float  # ... this far ahead at most
+    pinch_speed_m_s: float  # ... this fast (the same lead: a shorter one pulls too weakly to start
+    # a stiff drawer)
     pinch_stall_m: float  # ... and stalls below this growth over stall_steps
     slip_check: bool  # fail the pull (-> next grasp) when the hand no longer takes the drawer along
     slip_m: float  # ... i.e. the TCP travelled this much farther than the drawer front

@@ -120,14 +120,17 @@ class PullDrawer(OpeningMotion):
         self.p_W0 = X[:3, 3].copy()
         self.R_WG = grasp[1] if grasp else X[:3, :3].copy()
         self.s_m, self.q0, self.open0_m = 0.0, self.held_target(), e.progress or 0.0
-        # Fingers stopped on a bar (not closed behind it, not round a knob's post): a pinch, held by
-        # friction only (real handles often stand too close to the front to hook). Pull it gently,
-        # and judge a stall by the gentler pull's pace.
+        # Fingers stopped on a bar with no room behind it to hook (real handles often stand only
+        # 1-2 cm off the front), not round a knob's post: a pinch, held by friction only. Pull it
+        # gently, and judge a stall by the gentler pull's pace.
         self.width0_m = self.read(FINGER_WIDTH)
+        g = e.grasp(self.grasp_index())
         self.pinched = (self.width0_m >= self.cfg.motion.min_hold_width_m and e.handle is not None
-                        and not e.handle.is_round(self.cfg.handle.round_ratio))
+                        and not e.handle.is_round(self.cfg.handle.round_ratio)
+                        and g is not None and not g.room_to_hook)
         gentle = self.pinched and d.pinch_pull
-        self.speed_m_s, self.lead_m = (d.pinch_speed_m_s, d.pinch_lead_m) if gentle else (d.pull_speed_m_s, d.lead_m)
+        self.speed_m_s = d.pinch_speed_m_s if gentle else d.pull_speed_m_s
+        self.lead_m = d.lead_m
         self.stall_eps = d.pinch_stall_m if gentle else d.stall_m
 
     def travelled(self) -> float:

@@ -109,6 +109,7 @@ class GraspCandidate:
     approach_axis: np.ndarray
     score: float
     label: str
+    room_to_hook: bool = True  # the pads fit behind the part (else they close on it: a pinch)
 
 
 def estimate_handle(handle_pts: np.ndarray, link_pts: np.ndarray, steps_seen: int,
@@ -168,9 +169,10 @@ def grasp_candidates(handle: HandleEstimate, handle_pts: np.ndarray, cfg: GraspP
             # A bar seen from the front is about as deep as it is wide. Hook: pads just behind it
             # (a lip has no space behind: the face limit turns the hook into a pinch on its rear).
             deep = width + cfg.hook_behind_m if cfg.style == "hook" else width / 2 + cfg.depth_m
+            room = front + deep <= handle.face_x_m - cfg.face_clearance_m
             centre[0] = max(min(front + deep, handle.face_x_m - cfg.face_clearance_m), front)
             out.append(GraspCandidate(centre, axis, APPROACH_CLOSED.copy(), abs(s) + penalty,
-                                      f"{'yz'[closing - 1]}-closing@{s:+.2f}"))
+                                      f"{'yz'[closing - 1]}-closing@{s:+.2f}", cfg.style == "hook" and room))
     out.sort(key=lambda g: g.score)
     return out[:cfg.max_candidates]
 
