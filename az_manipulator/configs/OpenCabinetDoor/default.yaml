@@ -31,7 +31,7 @@ grasp:
   along_fraction: 0.6
   max_opening_m: 0.07         # Panda opens 0.08; leave room for the estimate's noise
   slab_m: 0.01
-  width_trim_pct: 1.0         # the span across the fingers from the 1st to the 99th percentile
+  width_trim_pct: 1.0         # it fits the fingers if its 1st-99th percentile span does (strays)
   cross_penalty_m: 0.15
   knob_closing: horizontal    # a knob on a door: fingers either side of the post, across the swing (a sideways slip is blocked)
   max_candidates: 8

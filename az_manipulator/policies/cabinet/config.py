@@ -48,8 +48,8 @@ class GraspParams:
     along_fraction: float  # ... within this fraction of the handle's half-length of its centre
     max_opening_m: float  # widest object the fingers take (Panda: 0.08)
     slab_m: float  # points within this distance of a candidate centre decide its width
-    width_trim_pct: float  # ... from this percentile to 100 minus it (strays of a cloud merged from
-    # several viewpoints left out; 0: the full span, the seed)
+    width_trim_pct: float  # the part fits the fingers if its span from this percentile to 100 minus
+    # it does (strays of a cloud merged from several viewpoints left out; 0: the full span, the seed)
     cross_penalty_m: float  # score penalty (as if this far from the centroid) for closing along the long axis
     knob_closing: Literal["horizontal", "vertical"]  # which way the fingers close on a knob first
     max_candidates: int

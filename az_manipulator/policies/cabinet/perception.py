@@ -159,12 +159,14 @@ def grasp_candidates(handle: HandleEstimate, handle_pts: np.ndarray, cfg: GraspP
             slab = handle_pts[np.abs(handle_pts[:, long_axis] - centre[long_axis]) < cfg.slab_m]
             if len(slab) < 2 or closing == long_axis:
                 slab = handle_pts  # closing along the handle: the fingers must span all of it
-            # Robust span: points merged from several viewpoints carry strays off the part's edges.
+            # The antipodal test on a robust span: points merged from several viewpoints carry
+            # strays off the part's edges. Centre and depth keep the full span (the hook's depth
+            # from a trimmed span fell short on real door handles).
             lo, hi = np.percentile(slab[:, closing], [cfg.width_trim_pct, 100.0 - cfg.width_trim_pct])
-            width = float(hi - lo)
-            if width > cfg.max_opening_m:
-                continue  # antipodal test: the fingers must span the part they close on
-            centre[closing] = float((hi + lo) / 2)
+            if hi - lo > cfg.max_opening_m:
+                continue  # the fingers must span the part they close on
+            width = float(np.ptp(slab[:, closing]))
+            centre[closing] = float((slab[:, closing].max() + slab[:, closing].min()) / 2)
             front = float(np.percentile(slab[:, 0], 5))
             # A bar seen from the front is about as deep as it is wide. Hook: pads just behind it
             # (a lip has no space behind: the face limit turns the hook into a pinch on its rear).
