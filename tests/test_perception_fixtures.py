@@ -175,7 +175,7 @@ def test_rim_height_within_1cm_and_grasp_or_hug_right_for_95_percent():
     good, total, height_err, decisions = 0, 0, [], []
     for fx in fixtures("MoveBucket"):
         for fr in fx.frames:
-            rim = estimate_rim(bucket_points(split_observation(fr.obs, fx.task)))
+            rim = estimate_rim(bucket_points(fr.obs))
             t = fr.truth
             h_ok = rim.seen and abs(rim.height_m - float(t["rim_height"])) <= 0.01
             d_ok = rim.seen and rim.graspable == bool(t["graspable"])
@@ -193,7 +193,7 @@ def test_chair_centre_error_at_least_twice_smaller_than_the_plain_mean():
     base_xy = agent_layout("dual")["base_xy"]
     for fx in fixtures("PushChair"):
         for fr in fx.frames:
-            pts = chair_points(split_observation(fr.obs, fx.task))
+            pts = chair_points(fr.obs)
             frame = estimate_chair_frame(pts, fr.obs["agent"][base_xy])
             assert frame.seen, (fx.path.name, fr.step)
             centre = fr.truth["chair_centre"][:2]

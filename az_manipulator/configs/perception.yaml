@@ -14,16 +14,12 @@ rim:
   thin_rim_max_m: 0.05         # thinner rims are grasped (fingers open 8 cm), thicker ones hugged
   min_radius_m: 0.05
   max_radius_m: 0.6
-  object_min_z_m: 0.12         # bucket points: above the target platform's top (z = 0.1 m)
-  cluster_cell_m: 0.04         # grid cell of the connected-component step that isolates the bucket
 
 chair:
   min_points: 60
   backrest_min_height_fraction: 0.7  # points above this share of the chair's height: backrest
   backrest_min_points: 20
   extent_percentile: 1.0       # bounding box between these percentiles (outliers)
-  cluster_cell_m: 0.05         # grid cell of the connected-component step
-  min_height_m: 0.03           # points below this are floor
   # Office chairs stand on a five-star base about 0.7 m across (PushChair's chairs at scale 0.8:
   # 0.69-0.75 m front to back). A box shallower than this is a chair seen from behind.
   footprint_depth_m: 0.72

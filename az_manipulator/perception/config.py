@@ -24,8 +24,6 @@ class RimConfig:
     thin_rim_max_m: float
     min_radius_m: float
     max_radius_m: float
-    object_min_z_m: float
-    cluster_cell_m: float
 
 
 @dataclass(frozen=True)
@@ -34,8 +32,6 @@ class ChairConfig:
     backrest_min_height_fraction: float
     backrest_min_points: int
     extent_percentile: float
-    cluster_cell_m: float
-    min_height_m: float
     footprint_depth_m: float
     min_seat_offset_m: float
 

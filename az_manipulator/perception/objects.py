@@ -35,3 +35,8 @@ def largest_object(points: np.ndarray, p) -> np.ndarray:
     if len(points) < p.min_points:
         return points
     return points[largest_cluster(points, p.cluster_cell_m)]
+
+
+def object_cloud(obs: dict, base_xy: np.ndarray, p) -> np.ndarray:
+    """The task's object this step: :func:`object_points` then :func:`largest_object`."""
+    return largest_object(object_points(obs, base_xy, p), p)

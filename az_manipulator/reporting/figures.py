@@ -24,7 +24,6 @@ import numpy as np  # noqa: E402
 
 from ..policies.bucket.perception import bucket_points, estimate_rim  # noqa: E402
 from ..policies.chair.perception import chair_points, estimate_chair_frame  # noqa: E402
-from ..perception.cloud import split_observation  # noqa: E402
 from ..perception.fixtures import fixture_paths, load_fixture  # noqa: E402
 from ..evaluation.cli import camera_size_arg, positive_scale_arg  # noqa: E402
 from ..policies.cabinet.config import CabinetPolicyConfig  # noqa: E402
@@ -110,8 +109,7 @@ def grasps(fx, out: Path) -> Path:
 
 def chair(fx, out: Path) -> Path:
     frame = fx.frames[0]
-    cloud = split_observation(frame.obs, fx.task)
-    pts = chair_points(cloud)
+    pts = chair_points(frame.obs)
     base_xy = frame.obs["agent"][[24, 25]] if len(frame.obs["agent"]) == 68 else None
     est = estimate_chair_frame(pts, base_xy)
     truth = frame.truth["chair_centre"]
@@ -137,7 +135,7 @@ def chair(fx, out: Path) -> Path:
 
 def rim(fx, out: Path) -> Path:
     frame = fx.frames[0]
-    pts = bucket_points(split_observation(frame.obs, fx.task))
+    pts = bucket_points(frame.obs)
     est = estimate_rim(pts)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.2))
     if est.seen:

@@ -19,18 +19,22 @@ Two more features serve the hands (:func:`bucket_view`):
   rim grasp would go but are not rim (the handle's wire lies across the rim on one side). A rim
   grasp picks the opposite pair of directions with the least clutter.
 
-:func:`~az_manipulator.perception.objects.object_points` is the fast cut of the raw cloud the
-policy uses; :func:`bucket_points` the figures' and tests' cut of a segmented cloud.
+:func:`bucket_points` cuts the bucket out of an observation the way the policy does
+(:func:`~az_manipulator.perception.objects.object_cloud`); the figures and tests use it too.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
-from az_manipulator.perception.cloud import SegmentedCloud, as_points, largest_cluster
+from az_manipulator.obs_format import qpos_from_agent
+from az_manipulator.perception.cloud import as_points
+from az_manipulator.perception.objects import object_cloud
 from az_manipulator.perception.config import RimConfig, default_config
 from az_manipulator.policies.bucket.config import BucketPerceptionParams
+from az_manipulator.robot_geometry import BASE_XY
 
 
 # ---------------------------------------------------------------------- the rim
@@ -45,15 +49,21 @@ class RimEstimate:
     n_points: int = 0  # points in the rim slice
 
 
-def bucket_points(cloud: SegmentedCloud, cfg: RimConfig | None = None) -> np.ndarray:
-    """The bucket (and what is in it) from a MoveBucket cloud: not robot, above the target
-    platform's top (z = 0.1 m), the largest connected group."""
-    cfg = cfg or default_config().rim
-    p = cloud.without("robot").xyz
-    p = p[p[:, 2] > cfg.object_min_z_m]
-    if len(p) == 0:
-        return p
-    return p[largest_cluster(p, cfg.cluster_cell_m)]
+def bucket_points(obs: dict, p: BucketPerceptionParams | None = None) -> np.ndarray:
+    """The bucket's points in a MoveBucket observation, cut exactly as the policy cuts them
+    (:func:`~az_manipulator.perception.objects.object_cloud` with the ``default`` variant's
+    ``perception`` section unless ``p`` is given): what the figures, tests and object statistics
+    measure is what the policy sees."""
+    p = p or default_perception()
+    base_xy = qpos_from_agent(np.asarray(obs["agent"], float), "dual")[BASE_XY]
+    return object_cloud(obs, base_xy, p)
+
+
+@functools.lru_cache(maxsize=1)
+def default_perception() -> BucketPerceptionParams:
+    from az_manipulator.policies.bucket.config import MoveBucketConfig
+
+    return MoveBucketConfig.load("default").perception
 
 
 def fit_circle(xy: np.ndarray) -> tuple[np.ndarray, float] | None:

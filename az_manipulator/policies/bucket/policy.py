@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from az_manipulator.perception.objects import largest_object, object_points
+from az_manipulator.perception.objects import object_cloud
 from az_manipulator.policies.bucket.config import MoveBucketConfig
 from az_manipulator.policies.bucket.episode import BucketEpisode
 from az_manipulator.policies.bucket.perception import bucket_view
@@ -51,7 +51,7 @@ class MoveBucketPolicy(DualArmPolicy):
     def object_cloud(self, obs: dict, q: np.ndarray) -> np.ndarray:
         """The bucket's points this step: the largest object near the base in the camera cloud."""
         p = self.cfg.perception
-        return largest_object(object_points(obs, q[BASE_XY], p), p)
+        return object_cloud(obs, q[BASE_XY], p)
 
     def perceive(self, obs: dict, q: np.ndarray) -> None:
         view = bucket_view(self.object_cloud(obs, q), self.cfg.perception)

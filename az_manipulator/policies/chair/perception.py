@@ -27,16 +27,19 @@ typical chair footprint (``footprint_depth_m``) in front of the rearmost point: 
 when the chair shows more depth than that, the prior otherwise. Its parameters are the ``chair``
 section of ``configs/perception.yaml``.
 
-:func:`~az_manipulator.perception.objects.object_points` is the fast cut of the raw cloud the
-policy uses; :func:`chair_points` the figures' and tests' cut of a segmented cloud.
+:func:`chair_points` cuts the chair out of an observation the way the policy does
+(:func:`~az_manipulator.perception.objects.object_cloud`); the figures and tests use it too.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
-from az_manipulator.perception.cloud import SegmentedCloud, as_points, largest_cluster, pca, robust_range
+from az_manipulator.obs_format import qpos_from_agent
+from az_manipulator.perception.cloud import as_points, pca, robust_range
+from az_manipulator.perception.objects import object_cloud
 from az_manipulator.perception.config import ChairConfig, default_config
 from az_manipulator.planar import to_robot, to_world
 from az_manipulator.policies.chair.config import ChairPerceptionParams
@@ -57,15 +60,21 @@ class ChairFrame:
     n_backrest_points: int = 0
 
 
-def chair_points(cloud: SegmentedCloud, cfg: ChairConfig | None = None) -> np.ndarray:
-    """The chair from a PushChair cloud: not robot, above the floor, the largest connected
-    group (the target marker at the origin is a separate one)."""
-    cfg = cfg or default_config().chair
-    p = cloud.without("robot").xyz
-    p = p[p[:, 2] > cfg.min_height_m]
-    if len(p) == 0:
-        return p
-    return p[largest_cluster(p, cfg.cluster_cell_m)]
+def chair_points(obs: dict, p: ChairPerceptionParams | None = None) -> np.ndarray:
+    """The chair's points in a PushChair observation, cut exactly as the policy cuts them
+    (:func:`~az_manipulator.perception.objects.object_cloud` with the ``default`` variant's
+    ``perception`` section unless ``p`` is given): what the figures and tests measure is what
+    the policy sees."""
+    p = p or default_perception()
+    base_xy = qpos_from_agent(np.asarray(obs["agent"], float), "dual")[BASE_XY]
+    return object_cloud(obs, base_xy, p)
+
+
+@functools.lru_cache(maxsize=1)
+def default_perception() -> ChairPerceptionParams:
+    from az_manipulator.policies.chair.config import PushChairConfig
+
+    return PushChairConfig.load("default").perception
 
 
 def estimate_chair_frame(points, viewpoint_xy=None, cfg: ChairConfig | None = None) -> ChairFrame:

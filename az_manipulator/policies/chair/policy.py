@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from az_manipulator.perception.objects import largest_object, object_points
+from az_manipulator.perception.objects import object_cloud
 from az_manipulator.planar import to_robot
 from az_manipulator.planning.postures import HandPose, PostureSolver, mirrored
 from az_manipulator.policies.chair.config import PushChairConfig
@@ -68,7 +68,7 @@ class PushChairPolicy(DualArmPolicy):
     # ------------------------------------------------------------------ perception
     def perceive(self, obs: dict, q: np.ndarray) -> None:
         p = self.cfg.perception
-        points = largest_object(object_points(obs, q[BASE_XY], p), p)
+        points = object_cloud(obs, q[BASE_XY], p)
         # Both views every step: the belief takes its centre from the config's sources only, but
         # the seat seen from above also tells when the chair is between the arms (engaged).
         views = {"frame": frame_estimate(points, q), "seat": seat_estimate(points, q, p)}
