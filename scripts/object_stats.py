@@ -70,26 +70,13 @@ def extents_pca(points: np.ndarray) -> np.ndarray:
 
 
 def count_clusters(points: np.ndarray, cell_m: float) -> int:
-    """Connected groups of occupied grid cells (26-neighbourhood)."""
+    """Connected groups of occupied grid cells (26-neighbourhood), as the policies cluster."""
+    from az_manipulator.perception.cloud import cluster_labels
+
     if len(points) == 0:
         return 0
-    cells = {tuple(c) for c in np.floor(points / cell_m).astype(int)}
-    seen, groups = set(), 0
-    offsets = [(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1) if (i, j, k) != (0, 0, 0)]
-    for start in cells:
-        if start in seen:
-            continue
-        groups += 1
-        stack = [start]
-        seen.add(start)
-        while stack:
-            c = stack.pop()
-            for o in offsets:
-                n = (c[0] + o[0], c[1] + o[1], c[2] + o[2])
-                if n in cells and n not in seen:
-                    seen.add(n)
-                    stack.append(n)
-    return groups
+    clusters = cluster_labels(points, cell_m)
+    return 1 if clusters is None else clusters[1]
 
 
 def handle_type(length_m: float, standoff_m: float) -> str:
@@ -148,12 +135,11 @@ def measure_cabinet(env, obs, task: str) -> dict:
 
 def measure_bucket(env, obs) -> dict:
     """The rim as the MoveBucket policy perceives it (its own estimator), and the bucket's top."""
-    from az_manipulator.perception.cloud import split_observation
     from az_manipulator.policies.bucket.perception import bucket_points, estimate_rim
     from az_manipulator.sim.single import only
 
     u = env.unwrapped
-    pts = bucket_points(split_observation(obs, "MoveBucket"))
+    pts = bucket_points(obs)  # the policy's own cut
     rim = estimate_rim(pts)
     mass_kg = sum(link.get_mass() for link in only(u.bucket).get_links())  # what the arms must lift
     row = dict(model=u.model_id, target="bucket", object_points=len(pts), mass_kg=float(mass_kg),

@@ -122,23 +122,31 @@ def voxel_downsample(points: np.ndarray, voxel_m: float) -> np.ndarray:
     return means[np.argsort(first, kind="stable")]
 
 
-def largest_cluster(points: np.ndarray, cell_m: float) -> np.ndarray:
-    """(N,) bool of the points in the largest 3D-connected group of occupied grid cells."""
+def cluster_labels(points: np.ndarray, cell_m: float) -> tuple[np.ndarray, int] | None:
+    """(label per point, 1..n; n): the 3D-connected (26-neighbour) groups of occupied grid
+    cells of size ``cell_m``. None for an absurd extent (clustering it would allocate too much)."""
     from scipy import ndimage
 
     p = as_points(points)
-    if len(p) == 0:
-        return np.zeros(0, bool)
     keys = np.floor((p - p.min(0)) / cell_m).astype(np.int64)
     shape = keys.max(0) + 1
-    if np.prod(shape) > 50_000_000:  # absurd extent: give up on clustering rather than allocate
-        return np.ones(len(p), bool)
+    if np.prod(shape) > 50_000_000:
+        return None
     grid = np.zeros(shape, dtype=bool)
     grid[tuple(keys.T)] = True
     labels, n = ndimage.label(grid, structure=np.ones((3, 3, 3)))
-    if n <= 1:
+    return labels[tuple(keys.T)], int(n)
+
+
+def largest_cluster(points: np.ndarray, cell_m: float) -> np.ndarray:
+    """(N,) bool of the points in the largest 3D-connected group of occupied grid cells."""
+    p = as_points(points)
+    if len(p) == 0:
+        return np.zeros(0, bool)
+    clusters = cluster_labels(p, cell_m)
+    if clusters is None or clusters[1] <= 1:  # absurd extent: give up on clustering; or one group
         return np.ones(len(p), bool)
-    point_labels = labels[tuple(keys.T)]
+    point_labels = clusters[0]
     best = np.bincount(point_labels)[1:].argmax() + 1
     return point_labels == best
 

@@ -95,6 +95,13 @@ class CabinetBehaviour:
     def grasp_index(self) -> int:
         return int(self.read(GRASP_INDEX_KEY, 0))
 
+    def fingers_on_part(self, width_m: float) -> bool:
+        """The fingers stopped ``width_m`` apart on a handle part that is not a round knob: a
+        pinch, held by friction (closing behind a bar or round a knob's post holds by shape)."""
+        e = self.episode
+        return (width_m >= self.cfg.motion.min_hold_width_m and e.handle is not None
+                and not e.handle.is_round(self.cfg.handle.round_ratio))
+
     def holding(self) -> bool:
         """Pinch: the fingers stopped on the part. A hook closes fully behind a bar, so the
         width tells nothing there; slips show as the hand outrunning the link instead."""

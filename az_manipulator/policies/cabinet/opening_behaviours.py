@@ -125,9 +125,7 @@ class PullDrawer(OpeningMotion):
         # gently, and judge a stall by the gentler pull's pace.
         self.width0_m = self.read(FINGER_WIDTH)
         g = e.grasp(self.grasp_index())
-        self.pinched = (self.width0_m >= self.cfg.motion.min_hold_width_m and e.handle is not None
-                        and not e.handle.is_round(self.cfg.handle.round_ratio)
-                        and g is not None and not g.room_to_hook)
+        self.pinched = self.fingers_on_part(self.width0_m) and g is not None and not g.room_to_hook
         gentle = self.pinched and d.pinch_pull
         self.speed_m_s = d.pinch_speed_m_s if gentle else d.pull_speed_m_s
         self.lead_m = d.lead_m
@@ -206,8 +204,7 @@ class SwingDoor(OpeningMotion):
         grasp = e.X_WG_grasp
         R_WG = grasp[1] if grasp else X[:3, :3]
         # A pinch (fingers stopped on the part, and no knob behind them) holds by friction only.
-        self.pinched = (self.read(FINGER_WIDTH) >= self.cfg.motion.min_hold_width_m and e.handle is not None
-                        and not e.handle.is_round(self.cfg.handle.round_ratio))
+        self.pinched = self.fingers_on_part(self.read(FINGER_WIDTH))
         self.speed_rad_s, self.lead_rad = (d.pinch_speed_rad_s, d.pinch_lead_rad) if self.pinched else \
             (d.pull_speed_rad_s, d.lead_rad)
         self.bearing0 = _bearing(X[:3, 3], e.hinge)
