@@ -49,8 +49,8 @@ motion:
   release_steps: 4
   min_hold_width_m: 0.004     # the thinnest handle part is ~8 mm; an empty grip closes to 0
   backoff_m: 0.10
-  cartesian_speed_m_s: 0.3    # going round a door's edge: small IK steps, so the arm sweeps the path
-  cartesian_turn_rad_s: 1.5
+  cartesian_speed_m_s: 0.45   # going round a door's edge: small IK steps, so the arm sweeps the path
+  cartesian_turn_rad_s: 2.5   # (the hand turns ~90 deg on the way: at 1.5 rad/s that alone took 20 steps)
 tree:
   find_handle_steps: 20
   pregrasp_steps: 70
@@ -72,6 +72,9 @@ door:
   lead_rad: 0.10              # ... never more than this ahead of the hand
   pinch_speed_rad_s: 0.4
   pinch_lead_rad: 0.04
+  pinch_pace: handle          # or faster, as fast as moves its handle at pinch_speed_m_s (a 25 cm
+  pinch_speed_m_s: 0.18       # fridge door: ~0.8 rad/s; at 0.4 rad/s pi takes 7 s of the 10)
+  finger_slip: true           # the pinch's fingers closed past the part: slipped, stop at once
   arc_yaw_free: true
   base_speed_m_s: 0.25        # (swing or push: base only)
   diagonal_rad: 0.785         # (swing: base only)
@@ -80,7 +83,8 @@ door:
   push_min_rad: 0.45          # ~26 deg: the hand fits between the door and the cabinet front
   push_inset_m: 0.06
   push_offset_m: 0.035
-  push_out_m: 0.10
+  push_out_m: 0.06            # the hand clears the free edge by this (a slip leaves the ajar door
+                              # ~50 steps to open and hold: a short way round)
   push_speed_rad_s: 0.8
   push_lead_rad: 0.10
   push: arc                   # behind the free edge, the hand follows an arc (whole-body IK)

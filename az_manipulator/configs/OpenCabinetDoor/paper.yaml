@@ -14,10 +14,15 @@ grasp:
 motion:
   grasp_arm_only: false       # the seed: whole-body IK throughout
   yaw_free: true              # ... yaw included
+  cartesian_speed_m_s: 0.3    # going round the edge as measured before the real doors
+  cartesian_turn_rad_s: 1.5
 tree:
   release_at_end: false       # keep holding once open
 door:
   goal_rad: 1.95              # as the seed-faithful tree was measured (default: 0.9 pi)
   swing: base                 # the seed: the base drives diagonally, the arm is frozen, then pries
   max_pull_steps: 80
+  pinch_pace: angular         # as default was before the real doors (the base swing reads neither)
+  finger_slip: false
+  push_out_m: 0.10
   push: base                  # the seed: pry with the base, arm frozen

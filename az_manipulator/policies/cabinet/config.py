@@ -108,6 +108,12 @@ class DoorParams:
     pinch_speed_rad_s: float  # a pinched handle (fingers stopped on it, not a knob) holds by friction
     pinch_lead_rad: float  # only (~6 N squeeze a finger): a slower, shorter lead, and the hand's
     # orientation follows the door instead of leading it (twisting a plate pries the fingers open)
+    pinch_pace: Literal["angular", "handle"]  # angular: a pinch turns the door at pinch_speed_rad_s;
+    # handle: or faster, as fast as moves its handle at pinch_speed_m_s (a narrow door: a 25 cm
+    # refrigerator door turns ~0.7 rad/s), never faster than pull_speed_rad_s
+    pinch_speed_m_s: float  # handle: the handle's speed along its arc (the lead: the same in time)
+    finger_slip: bool  # a pinch whose fingers closed past where they stopped has slipped (fail at
+    # once, not when the hand is slip_m ahead: the door has stopped by then)
     arc_yaw_free: bool  # the IK may turn the base while the hand swings round (a 110 deg arc needs it)
     base_speed_m_s: float  # swing/push base: drive speed
     diagonal_rad: float  # swing base: drive direction, this far from straight back (-x), away from the hinge

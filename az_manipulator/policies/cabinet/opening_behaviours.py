@@ -15,8 +15,9 @@ import numpy as np
 from az_manipulator.behavior.behaviours import ConditionBehaviour
 from az_manipulator.behavior.leaves import MotionCommand
 from az_manipulator.planar import rot_z, turn_between, yaw_of
-from az_manipulator.policies.cabinet.behaviours import (FINGER_WIDTH, IK_RESULT, CabinetBehaviour, CabinetMotion,
-                                                        IkFailureStreak)
+from az_manipulator.policies.cabinet.behaviours import (FINGER_WIDTH, FINGERS_STILL_M, IK_RESULT, CabinetBehaviour,
+                                                        CabinetMotion, IkFailureStreak)
+from az_manipulator.policies.cabinet.config import DoorParams
 from az_manipulator.policies.cabinet.episode import PushPlan
 from az_manipulator.policies.cabinet.opening import Hinge, PushGeometry, rotate_about_hinge
 from az_manipulator.robot_geometry import BASE_XY
@@ -182,6 +183,49 @@ def _bearing(p_W: np.ndarray, hinge: Hinge) -> float:
     return yaw_of((p_W[0] - hinge.x_m, p_W[1] - hinge.y_m))
 
 
+def _radius(p_W: np.ndarray, hinge: Hinge) -> float:
+    return float(np.hypot(p_W[0] - hinge.x_m, p_W[1] - hinge.y_m))
+
+
+def pinch_pace(d: DoorParams, radius_m: float) -> tuple[float, float]:
+    """(angle rate, lead) of a swing held by a pinch, the hand ``radius_m`` from the hinge.
+
+    ``angular``: ``pinch_speed_rad_s``. ``handle``: the faster of that and the rate that moves the
+    handle at ``pinch_speed_m_s`` (at 0.4 rad/s a 25 cm door's handle crawls at 9 cm/s, a 70 cm
+    door's runs at 26 cm/s: a narrow door may turn faster), at most ``pull_speed_rad_s``; the lead
+    stays the same in time."""
+    if d.pinch_pace == "angular":
+        return d.pinch_speed_rad_s, d.pinch_lead_rad
+    rate = min(max(d.pinch_speed_rad_s, d.pinch_speed_m_s / max(radius_m, 1e-3)), d.pull_speed_rad_s)
+    return rate, d.pinch_lead_rad * rate / d.pinch_speed_rad_s
+
+
+FINGERS_SETTLED_STEPS = 3  # finger opening still this many steps running: settled on the part
+
+
+class FingerWatch:
+    """A pinch's finger opening over a swing: where the fingers settled on the part (still for
+    ``FINGERS_SETTLED_STEPS``; they may still be closing when the swing starts), and whether they
+    closed ``PINCH_CLOSED_FURTHER_M`` past it since: the part is sliding out of them, seen steps
+    before the hand gets ``slip_m`` ahead of the door (which has stopped by then)."""
+
+    def __init__(self):
+        self.settled_m: float | None = None
+        self.prev_m: float | None = None
+        self.still_steps = 0
+        self.closed_further = False
+
+    def see(self, width_m: float) -> None:
+        still = self.prev_m is not None and abs(width_m - self.prev_m) < FINGERS_STILL_M
+        self.still_steps = self.still_steps + 1 if still else 0
+        self.prev_m = width_m
+        if self.settled_m is None:
+            if self.still_steps >= FINGERS_SETTLED_STEPS:
+                self.settled_m = width_m
+        elif width_m < self.settled_m - PINCH_CLOSED_FURTHER_M:
+            self.closed_further = True
+
+
 class SwingDoor(OpeningMotion):
     """Open the door on its handle, up to ``until_rad``."""
 
@@ -195,6 +239,7 @@ class SwingDoor(OpeningMotion):
         self.q0 = self.R_WG_closed = None
         self.s_m = self.cmd_rad = 0.0
         self.pinched = False
+        self.fingers = FingerWatch()
         self.speed_rad_s = self.lead_rad = 0.0
 
     def start(self) -> None:
@@ -205,7 +250,8 @@ class SwingDoor(OpeningMotion):
         R_WG = grasp[1] if grasp else X[:3, :3]
         # A pinch (fingers stopped on the part, and no knob behind them) holds by friction only.
         self.pinched = self.fingers_on_part(self.read(FINGER_WIDTH))
-        self.speed_rad_s, self.lead_rad = (d.pinch_speed_rad_s, d.pinch_lead_rad) if self.pinched else \
+        self.fingers = FingerWatch()
+        self.speed_rad_s, self.lead_rad = pinch_pace(d, _radius(X[:3, 3], e.hinge)) if self.pinched else \
             (d.pull_speed_rad_s, d.lead_rad)
         self.bearing0 = _bearing(X[:3, 3], e.hinge)
         self.q0, self.s_m, self.cmd_rad = self.held_target(), 0.0, self.theta0
@@ -225,7 +271,14 @@ class SwingDoor(OpeningMotion):
         ahead = (hand - (e.progress if e.progress is not None else hand)) * e.hinge.width_m
         if not self.holding() or ahead > self.cfg.door.slip_m:
             return f"handle slipped at {e.progress or 0.0:.2f} rad (hand {hand:.2f} rad)"
+        if self.cfg.door.finger_slip and self.pinched and self.fingers.closed_further:
+            return (f"handle slipped out of the pinch at {e.progress or 0.0:.2f} rad (fingers "
+                    f"{self.fingers.settled_m * 1000:.1f} -> {self.read(FINGER_WIDTH) * 1000:.1f} mm)")
         return None
+
+    def observe(self) -> None:
+        self.fingers.see(self.read(FINGER_WIDTH))
+        super().observe()
 
     def unreachable(self) -> str:
         return f"swing target unreachable at {self.episode.progress or 0.0:.2f} rad"
