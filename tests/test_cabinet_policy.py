@@ -90,7 +90,8 @@ def test_the_seed_motions_are_their_own_classes_chosen_by_the_config(env, varian
 
 
 @pytest.mark.parametrize("section,key,bad", [("drawer", "pull", "arm"), ("door", "swing", "diagonal"),
-                                             ("door", "push", True), ("grasp", "style", "claw")])
+                                             ("door", "push", True), ("grasp", "style", "claw"),
+                                             ("door", "pinch_pace", "fast")])
 def test_a_bad_variant_choice_names_the_value_and_the_allowed_ones(tmp_path, section, key, bad):
     task = "OpenCabinetDrawer" if section == "drawer" else "OpenCabinetDoor"
     data = load_yaml(variant_path(task, "default"))

@@ -1,0 +1,94 @@
+"""The door swing's pace and slip checks on a hand-built episode (no simulator): how fast a
+pinch turns a narrow or a wide door, and a pinch that slides out of the fingers."""
+import numpy as np
+import pytest
+
+from az_manipulator.behavior import FeatureBoard
+from az_manipulator.policies.cabinet import opening as O
+from az_manipulator.policies.cabinet import perception as P
+from az_manipulator.policies.cabinet.behaviours import FINGER_WIDTH, Q, TCP
+from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
+from az_manipulator.policies.cabinet.episode import EPISODE_KEY, CabinetEpisode
+from az_manipulator.policies.cabinet.opening_behaviours import FingerWatch, SwingDoorArc, pinch_pace
+from py_trees.common import Status
+
+DOOR = "OpenCabinetDoor"
+
+
+def door_cfg(variant="default", **door):
+    cfg = CabinetPolicyConfig.load(DOOR, variant)
+    for k, v in door.items():
+        setattr(cfg.door, k, v)
+    return cfg
+
+
+@pytest.mark.parametrize("radius,expected", [(0.22, 0.8), (0.30, 0.6), (0.55, 0.4), (0.70, 0.4)])
+def test_a_pinch_turns_a_narrow_door_faster_never_a_wide_one_slower(radius, expected):
+    d = door_cfg(pinch_pace="handle", pinch_speed_m_s=0.18).door
+    rate, lead = pinch_pace(d, radius)
+    assert rate == pytest.approx(expected)  # 0.18 m/s at the handle, within [0.4, 0.8] rad/s
+    assert lead / rate == pytest.approx(d.pinch_lead_rad / d.pinch_speed_rad_s)  # the same lead in time
+
+
+def test_the_angular_pace_is_the_pinch_speed_whatever_the_door():
+    d = door_cfg(pinch_pace="angular").door
+    assert pinch_pace(d, 0.22) == pinch_pace(d, 0.7) == (d.pinch_speed_rad_s, d.pinch_lead_rad)
+
+
+def test_finger_watch_waits_for_the_fingers_to_settle_then_sees_them_close_further():
+    w = FingerWatch()
+    for width in (0.054, 0.040, 0.025, 0.018, 0.0179, 0.0179, 0.0179):  # still closing, then on the part
+        w.see(width)
+    assert w.settled_m == pytest.approx(0.0179) and not w.closed_further
+    w.see(0.0160)  # 2 mm: the part squeezed, not lost
+    assert not w.closed_further
+    w.see(0.0119)
+    assert w.closed_further
+
+
+class FakeRobot:
+    dt_s = 0.05
+    kinematics = None
+
+    def held_target(self, q):
+        return q.copy()
+
+
+def swing_on_board(cfg, width_m):
+    """A SwingOpen on a closed left-hinged door (hinge at y = 0.3, 0.55 m wide), the hand pinching
+    a vertical bar near the free edge."""
+    board = FeatureBoard()
+    e = CabinetEpisode(cfg, "door")
+    e.hinge = O.Hinge(-0.25, 0.3, -1.0, 0.55)
+    e.handle = P.HandleEstimate(np.array([-0.29, -0.2, 0.3]), -0.3, -0.25, 0.02, 0.2, 50, True)
+    e.progress = 0.0
+    X = np.eye(4)
+    X[:3, 3] = [-0.29, -0.2, 0.3]
+    board.update(**{EPISODE_KEY: e, Q: np.zeros(13), TCP: X, FINGER_WIDTH: width_m, "tcp_speed": 0.0})
+    swing = SwingDoorArc("SwingOpen", board, FakeRobot(), cfg, cfg.door.goal_rad)
+    swing.command = lambda: None  # the test checks the verdicts, not the IK targets
+    swing.initialise()
+    return board, swing
+
+
+@pytest.mark.parametrize("finger_slip", [True, False])
+def test_a_pinch_sliding_out_of_the_fingers_fails_the_swing_at_once(finger_slip):
+    board, swing = swing_on_board(door_cfg(finger_slip=finger_slip), 0.054)
+    assert swing.pinched
+    for width in (0.040, 0.018, 0.018, 0.018, 0.018):  # the fingers settle on the bar
+        board.set(FINGER_WIDTH, width)
+        swing.observe()
+        assert swing.slipped() is None
+    board.set(FINGER_WIDTH, 0.011)  # ... and close past it, the hand not yet ahead of the door
+    if not finger_slip:
+        swing.observe()
+        assert swing.slipped() is None
+        return
+    assert swing.update() == Status.FAILURE
+    assert "slipped out of the pinch at 0.00 rad (fingers 18.0 -> 11.0 mm)" in swing.feedback_message
+
+
+def test_paper_keeps_the_door_as_it_was_measured():
+    d, m = door_cfg("paper").door, CabinetPolicyConfig.load(DOOR, "paper").motion
+    assert (d.pinch_pace, d.finger_slip, d.push_out_m) == ("angular", False, 0.10)
+    assert (m.cartesian_speed_m_s, m.cartesian_turn_rad_s) == (0.3, 1.5)
