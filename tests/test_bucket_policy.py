@@ -131,6 +131,34 @@ def test_tracker_follows_a_held_bucket_and_sees_a_slip():
     assert t.drop_m > 0.1
 
 
+def test_tracker_on_the_hands_takes_sagging_arms_for_no_slip():
+    """A heavy bucket: the actuator rises 6 cm while the arms bend and the hands stay put, so the
+    rim stays where it was. Against the actuator that reads as a 6 cm slip; against the hands,
+    none. A rim that drops below the hands is a slip either way."""
+    view = lambda z: BucketView(True, np.array([0.58, 0.0]), z, 0.15, 0.17, 0.02, True, z - 0.02)  # noqa: E731
+    q, lifted = np.r_[0.0, 0.0, 0.0, 0.3, np.zeros(18)], np.r_[0.0, 0.0, 0.0, 0.36, np.zeros(18)]
+    on_actuator, on_hands = BucketTracker(0.5, 0.1), BucketTracker(0.5, 0.1)
+    for t in (on_actuator, on_hands):
+        t.update(view(0.45), q)
+    on_actuator.hold(q)
+    on_hands.hold(q, lift_z=0.40)
+    on_actuator.update(view(0.45), lifted)
+    on_hands.update(view(0.45), lifted, lift_z=0.40)
+    assert on_actuator.drop_m == pytest.approx(0.06) and on_hands.drop_m == pytest.approx(0.0)
+    on_hands.update(view(0.37), lifted, lift_z=0.40)
+    assert on_hands.drop_m == pytest.approx(0.08)
+
+
+def test_the_hands_reference_comes_from_the_tcps_and_paper_keeps_the_actuator():
+    q = np.r_[-1.1, -0.96, 1.33, 0.5, np.tile(np.r_[[0, 0, 0, -1.5, 0, 3, 0.78], 0.02, 0.02], 2)]
+    d, p = MoveBucketPolicy(ENV, "default"), MoveBucketPolicy(ENV, "paper")
+    hands = np.mean([T[2, 3] for T in d.kinematics.forward(q).values()])
+    assert d.lift_reference_z(q) == pytest.approx(hands) and p.lift_reference_z(q) is None
+    raised = q.copy()
+    raised[3] += 0.1
+    assert d.lift_reference_z(raised) == pytest.approx(hands + 0.1)
+
+
 def test_majority_vote_on_the_rim_decides_the_branch():
     t = BucketTracker(0.5, 0.1)
     q = np.r_[0.0, 0.0, 0.0, 0.3, np.zeros(18)]

@@ -21,6 +21,7 @@ perception:
 belief:
   smoothing: 0.5
   gate_m: 0.1
+  held_reference: hands        # a heavy bucket bends the arms before it rises: not a slip
 decision:
   hold: hug_all                # every bucket is hugged (see above)
 hug:

@@ -4,6 +4,8 @@
 # code ran them on step counters). Everything not below is as in default.yaml.
 base: default
 variant: paper
+belief:
+  held_reference: height_actuator  # the seed's: the rim rises with the body
 decision:
   hold: grasp_thin_rims       # thin rim -> grasp with both grippers, thick -> hug
 done:

@@ -199,7 +199,7 @@ class TakeHold(BucketMotion):
 
     def terminate(self, new_status: Status) -> None:
         if new_status == Status.SUCCESS:
-            self.bucket.hold(self.q)
+            self.bucket.hold(self.q, self.robot.lift_reference_z(self.q))
             self.plan.lift_from = float(self.q[HEIGHT])
 
 

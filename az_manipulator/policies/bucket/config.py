@@ -30,6 +30,10 @@ class BucketPerceptionParams:
 class BucketBelief:
     smoothing: float  # new estimate weight in the running mean
     gate_m: float  # an estimate this far from the belief means the bucket is elsewhere now
+    # What a held bucket's rim is predicted from: "height_actuator" (the seed's: the rim rises with
+    # the body) or "hands" (the TCPs' mean height: under a heavy bucket the arms sag and catch up
+    # later, which the actuator reading takes for a slip).
+    held_reference: Literal["height_actuator", "hands"]
 
 
 @dataclass

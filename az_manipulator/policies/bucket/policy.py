@@ -53,9 +53,16 @@ class MoveBucketPolicy(DualArmPolicy):
         p = self.cfg.perception
         return object_cloud(obs, q[BASE_XY], p)
 
+    def lift_reference_z(self, q: np.ndarray) -> float | None:
+        """The height a held bucket's rim is predicted from (``belief.held_reference``): the hands'
+        mean height, or None for the height actuator's."""
+        if self.cfg.belief.held_reference == "height_actuator":
+            return None
+        return float(np.mean([T[2, 3] for T in self.kinematics.forward(q).values()]))
+
     def perceive(self, obs: dict, q: np.ndarray) -> None:
         view = bucket_view(self.object_cloud(obs, q), self.cfg.perception)
-        self.tracker.update(view, q)
+        self.tracker.update(view, q, self.lift_reference_z(q) if self.tracker.held else None)
         if view.seen and not self.episode.standing_height_m:
             # The bucket starts on the floor: its first rim height is its standing height.
             self.episode.standing_height_m = float(view.rim_z)

@@ -2,8 +2,8 @@
 perception).
 
 Free, the bucket stands still: estimates are averaged into the belief. Held, it moves with the
-robot: its centre is kept in the robot frame and its rim height relative to the height
-actuator, so a step with the rim hidden (by the arms, or sliding out of view) still has a guess;
+robot: its centre is kept in the robot frame and its rim height relative to a lift reference
+(the height actuator, or the hands' height: the policy says which), so a step with the rim hidden (by the arms, or sliding out of view) still has a guess;
 and each fresh rim estimate is compared with that guess: a rim well below where the hands hold it
 means the bucket slipped (``drop_m``).
 """
@@ -43,20 +43,26 @@ class BucketTracker:
         """The majority verdict of the estimates seen so far (one glimpse can be wrong)."""
         return bool(self.graspable_votes) and 2 * sum(self.graspable_votes) > len(self.graspable_votes)
 
-    def hold(self, q: np.ndarray) -> None:
+    def hold(self, q: np.ndarray, lift_z: float | None = None) -> None:
+        """The hands hold the bucket from now on; ``lift_z``: the lift reference's height (default:
+        the height actuator)."""
         self.held = True
         if self.view is not None:
             self._rel_xy = to_robot(q, self.view.centre_xy)
-            self._rel_z = self.view.rim_z - q[HEIGHT]
+            self._rel_z = self.view.rim_z - self._lift_z(q, lift_z)
 
     def let_go(self) -> None:
         self.held = False
         self._rel_xy, self._rel_z, self.drop_m = None, float("nan"), 0.0
 
-    def update(self, view: BucketView, q: np.ndarray) -> None:
+    @staticmethod
+    def _lift_z(q: np.ndarray, lift_z: float | None) -> float:
+        return float(q[HEIGHT]) if lift_z is None else float(lift_z)
+
+    def update(self, view: BucketView, q: np.ndarray, lift_z: float | None = None) -> None:
         self.last = view if view.seen else None
         if self.held and self._rel_xy is not None:
-            predicted = self._replace(self.view, to_world(q, self._rel_xy), self._rel_z + q[HEIGHT])
+            predicted = self._replace(self.view, to_world(q, self._rel_xy), self._rel_z + self._lift_z(q, lift_z))
             if view.seen:
                 self.drop_m = float(predicted.rim_z - view.rim_z)
                 close = np.linalg.norm(view.centre_xy - predicted.centre_xy) < self.gate_m
