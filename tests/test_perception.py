@@ -5,6 +5,7 @@ The cabinet handle, grasps and opening are the cabinet policies' own perception
 accuracy tests on recorded fixtures are in test_perception_fixtures.py.
 """
 import ast
+import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -243,8 +244,10 @@ def _estimate(handle, front, steps_seen=1):
     return estimate_handle(np.asarray(handle, float), np.asarray(front, float), steps_seen, CAB.handle)
 
 
-def _grasps(est, handle):
-    return grasp_candidates(est, np.asarray(handle, float), CAB.grasp, CAB.handle.round_ratio)
+def _grasps(est, handle, sampler="axis_aligned"):
+    """The candidates of ``sampler`` (the antipodal sampler's own tests: tests/test_grasp_sampler.py)."""
+    cfg = dataclasses.replace(CAB.grasp, sampler=sampler)
+    return grasp_candidates(est, np.asarray(handle, float), cfg, CAB.handle.round_ratio)
 
 
 @pytest.mark.parametrize("vertical", [False, True])
@@ -335,22 +338,26 @@ def test_target_points_drop_bad_rows_and_split_the_masks():
 
 
 @HYP
-@given(st.integers(0, 2 ** 31 - 1), st.integers(1, 120), st.floats(0.001, 0.3))
-def test_handle_and_grasps_on_random_clouds(seed, n, spread):
+@given(st.integers(0, 2 ** 31 - 1), st.integers(1, 120), st.floats(0.001, 0.3),
+       st.sampled_from(["axis_aligned", "antipodal"]))
+def test_handle_and_grasps_on_random_clouds(seed, n, spread, sampler):
     rng = np.random.default_rng(seed)
     pts = rng.normal([0, 0, 0.5], spread, (n, 3))
     surf = rng.normal([0.05, 0, 0.5], spread, (rng.integers(0, 100), 3))
     est = _estimate(pts, surf)
     assert np.all(np.isfinite(est.centroid)) and est.front_x_m <= est.face_x_m
     assert est.extent_y_m >= 0 and est.extent_z_m >= 0
-    grasps = _grasps(est, pts)
+    grasps = _grasps(est, pts, sampler)
     assert len(grasps) <= CAB.grasp.max_candidates
     for g in grasps:
         assert np.all(np.isfinite(g.position)) and abs(np.linalg.norm(g.closing_axis) - 1) < 1e-9
-        assert np.allclose(g.approach_axis, [1, 0, 0])
+        assert abs(g.closing_axis @ g.approach_axis) < 1e-9  # the fingers close square to the approach
+        assert g.approach_axis[0] >= np.cos(CAB.grasp.antipodal.max_tilt_rad) - 1e-9  # into the front
         # behind the seen front of the part it closes on, kept off the face unless the part is deeper
         upper = max(est.face_x_m - CAB.grasp.face_clearance_m, pts[:, 0].max())
-        assert pts[:, 0].min() - 1e-9 <= g.position[0] <= upper + 1e-9
+        lower = pts[:, 0].min() - (CAB.grasp.max_opening_m * np.sin(CAB.grasp.antipodal.max_tilt_rad)
+                                   if sampler == "antipodal" else 0.0)  # a tilted approach: its line's front
+        assert lower - 1e-9 <= g.position[0] <= upper + 1e-9
     assert all(a.score <= b.score for a, b in zip(grasps, grasps[1:]))
 
 

@@ -21,6 +21,26 @@ look:                         # a handle too small to see from the start pose (1
   reached_m: 0.05
   settle_steps: 6             # merge this many steps there before going on
 grasp:
+  sampler: axis_aligned    # antipodal not yet measured on doors: the seed's axis-aligned grasps
+  antipodal:                 # the antipodal sampler (also the fallback's bookkeeping)
+    min_points: 12           # fewer merged points: the axis-aligned grasps, labelled fallback(...)
+    max_points: 300          # evenly strided down to this many (normals + pairs in a few ms)
+    normal_k: 10             # neighbours of a PCA normal (~4 mm around a point on the 2 mm merge grid)
+    orient_k: 40             # normals point away from the mean of the 40 nearest: the part's core
+    max_neighbour_m: 0.012   # k-th neighbour farther: a stray, no normal
+    max_variation: 0.15      # surface variation above this: an edge or a blob, no normal (1/3: isotropic)
+    friction_cone_rad: 0.35  # ~20 deg: pads on a painted or metal handle, mu ~0.4
+    min_width_m: 0.004       # closer pairs are one contact (the thinnest real handle part is ~8 mm)
+    max_pairs: 45000         # all pairs of the 300 points (a bar's antipodal pairs are few), else this many drawn
+    seed: 0
+    max_tilt_rad: 0.26       # ~15 deg: the approach stays square to a closing line that leaves the front plane
+    antipodal_weight_m: 0.02 # a contact at the cone's edge ranks as if 2 cm off the handle's centre
+    knob_cross_weight_m: 0.0125  # a knob closed the other way: as if half an along_step off centre
+    no_room_m: 0.05          # a hook without room behind the part ranks 5 cm worse
+    hidden_contact_m: 0.01   # a far contact inferred, not seen (a bar's underside), ranks 1 cm worse
+    max_side_contacts: 80    # seen contacts whose hidden opposite is inferred
+    nms_m: 0.01              # pair middles within 1 cm ...
+    nms_rad: 0.35            # ... closing within 20 deg of a better one: the same grasp
   style: hook                # pads behind the bar or knob: pulling presses it onto them (a pinch holds
                              # only friction: the finger drives squeeze ~6 N on a 12 mm bar)
   hook_behind_m: 0.015       # hook: pads (TCP -9 mm .. +9.5 mm) start 6 mm behind the part (its depth is seen short)

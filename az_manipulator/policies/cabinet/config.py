@@ -36,7 +36,33 @@ class LookParams:
 
 
 @dataclass
+class AntipodalParams:
+    """The antipodal grasp sampler (:mod:`.grasp_sampler`) on the merged handle points."""
+    min_points: int  # fewer merged handle points: the axis-aligned candidates, labelled fallback(...)
+    max_points: int  # the cloud is evenly strided down to this many points (bounds the cost)
+    normal_k: int  # neighbours of a point's PCA normal
+    orient_k: int  # normals point away from the mean of this many nearest points (the part's core)
+    max_neighbour_m: float  # a point whose k-th neighbour is farther has no normal (a stray)
+    max_variation: float  # surface variation l0/(l0+l1+l2) above this: no normal (an edge, a blob; 1/3 max)
+    friction_cone_rad: float  # the closing line within this of both contact normals (pads on metal: mu ~0.4)
+    min_width_m: float  # pairs closer than this are one contact, not two
+    max_pairs: int  # pairs tested: all of them up to this many, else this many drawn (seeded)
+    seed: int  # of the pair draw: the same cloud gives the same grasps
+    max_tilt_rad: float  # the approach may tilt this far from +x to stay square to the closing line
+    antipodal_weight_m: float  # score: this many metres for a contact at the cone's edge (0 on the normal)
+    knob_cross_weight_m: float  # score: a knob closed along the non-preferred direction (cf. cross_penalty_m)
+    no_room_m: float  # score: a hook with no room behind the part
+    hidden_contact_m: float  # score: a pair whose far contact is not seen but inferred (a bar's underside)
+    max_side_contacts: int  # seen contacts whose hidden opposite is inferred (evenly strided)
+    nms_m: float  # a candidate within this (pair middles) ...
+    nms_rad: float  # ... and this closing-axis angle of a better one is the same grasp: dropped
+
+
+@dataclass
 class GraspParams:
+    sampler: Literal["axis_aligned", "antipodal"]  # axis_aligned: centres along the handle's y or z
+    # axis, closing across it (the seed's); antipodal: point pairs on the handle's own surface
+    antipodal: AntipodalParams
     style: Literal["hook", "pinch"]  # "hook": finger pads behind the bar/knob, pulling presses it on them (default);
     # "pinch": pads on the part's middle, friction holds it (an antipodal grasp, the seed's)
     hook_behind_m: float  # hook: TCP this far behind the part's rear (pads reach 9 mm palm-wards)

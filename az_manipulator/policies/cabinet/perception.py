@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from az_manipulator.policies.cabinet.config import GraspParams, HandlePerception
+from az_manipulator.policies.cabinet.grasp_sampler import antipodal_candidates
 
 APPROACH_CLOSED = np.array([1.0, 0.0, 0.0])  # into a closed front
 MAX_LINK_POINTS = 4000  # link points kept a step (evenly strided): plenty for a front's geometry
@@ -132,9 +133,23 @@ def estimate_handle(handle_pts: np.ndarray, link_pts: np.ndarray, steps_seen: in
 
 def grasp_candidates(handle: HandleEstimate, handle_pts: np.ndarray, cfg: GraspParams,
                      round_ratio: float) -> list[GraspCandidate]:
-    """Antipodal-style candidates on a closed front: centres along the handle's long axis, fingers
-    closing across it (or, penalised, along it where the handle is narrow enough), ranked by
-    distance to the centroid (the seed's ranking)."""
+    """The grasp candidates of ``cfg.sampler``: ``axis_aligned`` (:func:`axis_aligned_candidates`,
+    the seed's) or ``antipodal`` (:func:`.grasp_sampler.antipodal_candidates`, which falls back to
+    the axis-aligned ones, labelled ``fallback(...)``, where the points are too few for normals)."""
+    if cfg.sampler == "axis_aligned":
+        return axis_aligned_candidates(handle, handle_pts, cfg, round_ratio)
+    if cfg.sampler == "antipodal":
+        return antipodal_candidates(
+            handle, handle_pts, cfg, round_ratio, GraspCandidate,
+            lambda why: axis_aligned_candidates(handle, handle_pts, cfg, round_ratio, f"fallback({why}) "))
+    raise ValueError(f"grasp.sampler {cfg.sampler!r}: allowed 'axis_aligned', 'antipodal'")
+
+
+def axis_aligned_candidates(handle: HandleEstimate, handle_pts: np.ndarray, cfg: GraspParams,
+                            round_ratio: float, label_prefix: str = "") -> list[GraspCandidate]:
+    """Axis-aligned candidates on a closed front: centres along the handle's long axis (y or z),
+    fingers closing across it (or, penalised, along it where the handle is narrow enough), ranked
+    by distance to the centroid (the seed's ranking)."""
     ey, ez = handle.extent_y_m, handle.extent_z_m
     round_handle = handle.is_round(round_ratio)
     long_axis = 1 if ey >= ez else 2  # world index: y (horizontal handle) or z (vertical)
@@ -174,7 +189,7 @@ def grasp_candidates(handle: HandleEstimate, handle_pts: np.ndarray, cfg: GraspP
             room = front + deep <= handle.face_x_m - cfg.face_clearance_m
             centre[0] = max(min(front + deep, handle.face_x_m - cfg.face_clearance_m), front)
             out.append(GraspCandidate(centre, axis, APPROACH_CLOSED.copy(), abs(s) + penalty,
-                                      f"{'yz'[closing - 1]}-closing@{s:+.2f}", cfg.style == "hook" and room))
+                                      f"{label_prefix}{'yz'[closing - 1]}-closing@{s:+.2f}", cfg.style == "hook" and room))
     out.sort(key=lambda g: g.score)
     return out[:cfg.max_candidates]
 
