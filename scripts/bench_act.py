@@ -4,7 +4,9 @@
 
 Prints ``name: value unit`` lines (per stage and overall), the last line a summary. Targets, IK
 included: cabinet tasks p50 <= 10 ms, p99 <= 60 ms; PushChair and MoveBucket (dual-arm IK)
-p50 <= 15 ms, p99 <= 80 ms. The simulator's own step time is not counted.
+p50 <= 15 ms, p99 <= 80 ms. The simulator's own step time is not counted. Cabinet tasks also
+time the grasp sampler per call (``grasp.sampler`` of the config; it runs inside act() whenever
+the merged handle is re-estimated): p99 <= 30 ms.
 """
 from __future__ import annotations
 
@@ -25,6 +27,7 @@ from az_manipulator.evaluation.levels import parse_levels  # noqa: E402
 from user_solution import TASK_POLICIES, UserPolicy  # noqa: E402
 
 # (p50, p99) targets in ms, per task: the cabinet issue's and the chair/bucket issue's.
+SAMPLER_P99_MS = 30.0  # the grasp sampler, per call
 TARGETS_MS = {"OpenCabinetDrawer-v0": (10.0, 60.0), "OpenCabinetDoor-v0": (10.0, 60.0),
               "PushChair-v0": (15.0, 80.0), "MoveBucket-v0": (15.0, 80.0)}
 
@@ -49,6 +52,7 @@ def main() -> None:
         kwargs["camera_size"] = tuple(int(v) for v in args.camera.lower().split("x"))
     env = gym.make(args.env, **kwargs)
     policy = UserPolicy(args.env, config=args.config)._impl  # the task policy itself: it keeps stage timings
+    sampler_s = time_grasp_sampler() if "Cabinet" in args.env else None
     target_p50, target_p99 = TARGETS_MS[args.env]
     latencies, successes, levels = [], 0, parse_levels(args.levels)
     stage_totals = {}
@@ -84,8 +88,37 @@ def main() -> None:
     print(f"act_p50: {p50:.2f} ms")
     print(f"act_p99: {p99:.2f} ms")
     ok = p50 <= target_p50 and p99 <= target_p99
+    sampler_note = ""
+    if sampler_s is not None:
+        g = np.array(sampler_s) * 1000
+        g50, g99 = (np.percentile(g, 50), np.percentile(g, 99)) if len(g) else (np.nan, np.nan)
+        print(f"grasp_sampler: {policy.cfg.grasp.sampler}")
+        print(f"grasp_sampler_calls: {len(g)} count")
+        print(f"grasp_sampler_p50: {g50:.2f} ms")
+        print(f"grasp_sampler_p99: {g99:.2f} ms")
+        print(f"grasp_sampler_max: {g.max() if len(g) else np.nan:.2f} ms")
+        ok = ok and len(g) > 0 and g99 <= SAMPLER_P99_MS
+        sampler_note = f", grasp sampler ({policy.cfg.grasp.sampler}) p99 {g99:.2f} ms (target <= {SAMPLER_P99_MS:g}) over {len(g)} calls"
     print(f"summary: {args.env} act p50 {p50:.2f} ms (target <= {target_p50:g}), p99 {p99:.2f} ms "
-          f"(target <= {target_p99:g}) over {len(ms)} calls, {len(levels)} episodes: {'PASS' if ok else 'FAIL'}")
+          f"(target <= {target_p99:g}) over {len(ms)} calls, {len(levels)} episodes{sampler_note}: "
+          f"{'PASS' if ok else 'FAIL'}")
+
+
+def time_grasp_sampler() -> list[float]:
+    """Seconds of each grasp-candidate call the cabinet policies make (the episode calls
+    ``perception.grasp_candidates`` through the module, so wrapping it there times every call)."""
+    from az_manipulator.policies.cabinet import perception
+
+    inner, seconds = perception.grasp_candidates, []
+
+    def timed(*a, **kw):
+        t0 = time.perf_counter()
+        out = inner(*a, **kw)
+        seconds.append(time.perf_counter() - t0)
+        return out
+
+    perception.grasp_candidates = timed
+    return seconds
 
 
 if __name__ == "__main__":

@@ -124,6 +124,16 @@ def test_few_points_fall_back_to_axis_aligned_and_say_so():
     assert all(np.allclose(a.position, b.position) for a, b in zip(grasps, axis))
 
 
+def test_sparse_striped_view_falls_back_and_says_so():
+    """A far view: the bar as three scan lines 8 mm apart; no point has a surface around it."""
+    rng = np.random.default_rng(20)
+    y = np.tile(np.linspace(-0.07, 0.07, 30), 3)
+    z = np.repeat([0.592, 0.6, 0.608], 30)
+    stripes = np.column_stack([np.full(90, -0.05), y, z]) + rng.normal(0, 2e-4, (90, 3))
+    _, grasps = _grasps(stripes, rng)
+    assert grasps and all(g.label.startswith("fallback(") and "with a normal" in g.label for g in grasps)
+
+
 def test_strays_do_not_move_the_grasp():
     rng = np.random.default_rng(16)
     handle, centre = _bar(rng, [0, 1, 0])
@@ -164,7 +174,6 @@ def test_surface_normals_point_outward_and_flag_strays():
 def test_paper_variants_keep_the_axis_aligned_grasps():
     for task in ("OpenCabinetDrawer", "OpenCabinetDoor"):
         assert CabinetPolicyConfig.load(task, "paper").grasp.sampler == "axis_aligned"
-    assert CabinetPolicyConfig.load("OpenCabinetDrawer", "default").grasp.sampler == "antipodal"
 
 
 def test_unknown_sampler_is_refused_with_the_allowed_values():

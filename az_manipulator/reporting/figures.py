@@ -13,6 +13,7 @@ episode. Each writes one PNG.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -46,10 +47,13 @@ def _fixture(path, task: str):
     return load_fixture(paths[0])
 
 
-def _accumulate(fx, variant: str = "default") -> tuple[CabinetEpisode, list[np.ndarray]]:
+def _accumulate(fx, variant: str = "default", sampler: str | None = None) -> tuple[CabinetEpisode, list[np.ndarray]]:
     """The cabinet policy's own perception over the fixture's approach frames: its episode
-    state (merged handle, estimate, grasp candidates) and the handle points of each step."""
+    state (merged handle, estimate, grasp candidates) and the handle points of each step
+    (``sampler``: that ``grasp.sampler`` instead of the variant's)."""
     cfg = CabinetPolicyConfig.load(fx.task, variant)
+    if sampler is not None:
+        cfg = dataclasses.replace(cfg, grasp=dataclasses.replace(cfg.grasp, sampler=sampler))
     episode, per_step = CabinetEpisode(cfg, "drawer" if fx.task == "OpenCabinetDrawer" else "door"), []
     for frame in fx.frames_of("approach"):
         handle, link = target_points(frame.obs["pointcloud"], HANDLE, LINK)
@@ -85,25 +89,30 @@ def handles(fx, out: Path) -> Path:
 
 
 def grasps(fx, out: Path) -> Path:
-    episode, _ = _accumulate(fx)
-    cands = episode.grasps
-    span = episode.cfg.grasp.max_opening_m  # drawn: the fingers' widest span along the closing axis
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    surf = episode.face_points.points
-    if len(surf):
-        _front_view(ax, surf[:: max(1, len(surf) // 3000)], s=1, c="0.8", label="door/drawer")
-    _front_view(ax, episode.handle_points.points, s=5, c="tab:blue", label="handle")
-    for i, g in enumerate(cands):
-        half = g.closing_axis * span / 2
-        a, b = g.position - half, g.position + half
-        ax.plot([a[1], b[1]], [a[2], b[2]], "-", color="tab:red" if i < 3 else "tab:orange",
-                lw=2.5 if i < 3 else 1, label="top-3 grasps (closing direction)" if i == 0 else None)
-        ax.scatter(g.position[1], g.position[2], s=12, c="k")
-    ax.set_aspect("equal")
-    ax.set_xlabel("y (m)")
-    ax.set_ylabel("z (m)")
-    ax.set_title(f"{fx.meta['model_id']}: {len(cands)} grasp candidates ({episode.cfg.grasp.style})")
-    ax.legend(fontsize=7)
+    """The grasp candidates of both samplers on one fixture: axis-aligned (the seed's) and
+    antipodal (point pairs on the handle's own surface, :mod:`~..policies.cabinet.grasp_sampler`)."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharex=True, sharey=True)
+    for ax, sampler in zip(axes, ("axis_aligned", "antipodal")):
+        episode, _ = _accumulate(fx, sampler=sampler)
+        cands = episode.grasps
+        span = episode.cfg.grasp.max_opening_m  # drawn: the fingers' widest span along the closing axis
+        surf = episode.face_points.points
+        if len(surf):
+            _front_view(ax, surf[:: max(1, len(surf) // 3000)], s=1, c="0.8", label="door/drawer")
+        _front_view(ax, episode.handle_points.points, s=5, c="tab:blue", label="handle")
+        for i, g in enumerate(cands):
+            half = g.closing_axis * span / 2
+            a, b = g.position - half, g.position + half
+            ax.plot([a[1], b[1]], [a[2], b[2]], "-", color="tab:red" if i < 3 else "tab:orange",
+                    lw=2.5 if i < 3 else 1, label="top-3 grasps (closing direction)" if i == 0 else None)
+            ax.scatter(g.position[1], g.position[2], s=12, c="k")
+        ax.set_aspect("equal")
+        ax.set_xlabel("y (m)")
+        best = cands[0].label if cands else "none"
+        ax.set_title(f"{sampler}: {len(cands)} candidates ({episode.cfg.grasp.style})\nbest: {best}", fontsize=8)
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel("z (m)")
+    fig.suptitle(f"{fx.meta['model_id']}: grasp candidates of the two samplers", fontsize=9)
     return _save(fig, out)
 
 

@@ -20,14 +20,17 @@ look:                         # a handle too small to see from the start pose (1
   reached_m: 0.05
   settle_steps: 6             # merge this many steps there before going on
 grasp:
-  sampler: antipodal       # point pairs on the handle's own surface (grasp_sampler.py)
-  antipodal:                 # the antipodal sampler (also the fallback's bookkeeping)
+  sampler: axis_aligned      # antipodal (grasp_sampler.py) measured worse on the real dev drawers:
+                             # 2/12 on 19179, 20555, 22301 at levels 0-3 (axis_aligned: 10/12), see the grasp16 report
+  antipodal:                 # the antipodal sampler's parameters (read with sampler: antipodal only)
     min_points: 12           # fewer merged points: the axis-aligned grasps, labelled fallback(...)
     max_points: 300          # evenly strided down to this many (normals + pairs in a few ms)
     normal_k: 10             # neighbours of a PCA normal (~4 mm around a point on the 2 mm merge grid)
     orient_k: 40             # normals point away from the mean of the 40 nearest: the part's core
     max_neighbour_m: 0.012   # k-th neighbour farther: a stray, no normal
+    min_spread_ratio: 0.05   # neighbours on a line (one scan stripe of a sparse view): no normal
     max_variation: 0.15      # surface variation above this: an edge or a blob, no normal (1/3: isotropic)
+    min_normal_fraction: 0.5 # fewer points with a normal (a sparse, striped far view): the labelled fallback
     friction_cone_rad: 0.35  # ~20 deg: pads on a painted or metal handle, mu ~0.4
     min_width_m: 0.004       # closer pairs are one contact (the thinnest real handle part is ~8 mm)
     max_pairs: 45000         # all pairs of the 300 points (a bar's antipodal pairs are few), else this many drawn

@@ -43,7 +43,9 @@ class AntipodalParams:
     normal_k: int  # neighbours of a point's PCA normal
     orient_k: int  # normals point away from the mean of this many nearest points (the part's core)
     max_neighbour_m: float  # a point whose k-th neighbour is farther has no normal (a stray)
+    min_spread_ratio: float  # neighbours spread l1/l2 below this lie on a line (a scan stripe): no normal
     max_variation: float  # surface variation l0/(l0+l1+l2) above this: no normal (an edge, a blob; 1/3 max)
+    min_normal_fraction: float  # fewer of the points with a usable normal: the labelled fallback
     friction_cone_rad: float  # the closing line within this of both contact normals (pads on metal: mu ~0.4)
     min_width_m: float  # pairs closer than this are one contact, not two
     max_pairs: int  # pairs tested: all of them up to this many, else this many drawn (seeded)

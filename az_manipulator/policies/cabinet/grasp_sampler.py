@@ -30,8 +30,8 @@ def strided(pts: np.ndarray, max_points: int) -> np.ndarray:
     return pts[np.linspace(0, len(pts) - 1, max_points).astype(int)]
 
 
-def surface_normals(pts: np.ndarray, k: int, orient_k: int,
-                    max_neighbour_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def surface_normals(pts: np.ndarray, k: int, orient_k: int, max_neighbour_m: float,
+                    min_spread_ratio: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(outward unit normals (N, 3), surface variation (N,), usable (N,) bool) by PCA of each
     point's ``k`` nearest neighbours.
 
@@ -40,7 +40,9 @@ def surface_normals(pts: np.ndarray, k: int, orient_k: int,
     side is seen, to one side of it); where that is undecided (a flat patch), towards -x, where
     the cameras look from. Surface variation ``l0 / (l0 + l1 + l2)`` is 0 on a plane and 1/3 on
     an isotropic blob. Unusable: a point whose k-th neighbour is farther than
-    ``max_neighbour_m`` (a stray merged from another viewpoint)."""
+    ``max_neighbour_m`` (a stray merged from another viewpoint), or whose neighbours lie on a
+    line (``l1 / l2 < min_spread_ratio``: one scan stripe of a far, sparse view, which fixes no
+    normal about it)."""
     k, orient_k = min(k, len(pts)), min(max(orient_k, k), len(pts))
     dist, idx = cKDTree(pts).query(pts, k=orient_k)
     nbrs = pts[idx[:, :k]]  # (N, k, 3)
@@ -54,7 +56,7 @@ def surface_normals(pts: np.ndarray, k: int, orient_k: int,
     undecided = np.abs(side) < 1e-3 * np.sqrt(np.maximum(evals[:, 2], 1e-18))
     side = np.where(undecided, -normals[:, 0], side)
     normals = normals * np.where(side < 0, -1.0, 1.0)[:, None]
-    usable = dist[:, k - 1] <= max_neighbour_m
+    usable = (dist[:, k - 1] <= max_neighbour_m) & (evals[:, 1] >= min_spread_ratio * evals[:, 2])
     return normals, variation, usable
 
 
@@ -151,10 +153,11 @@ def antipodal_candidates(handle, handle_pts: np.ndarray, cfg: GraspParams, round
     if len(pts) < ap.min_points:
         return fallback(f"{len(pts)} points < {ap.min_points}")
     pts = strided(pts, ap.max_points)
-    normals, variation, usable = surface_normals(pts, ap.normal_k, ap.orient_k, ap.max_neighbour_m)
+    normals, variation, usable = surface_normals(pts, ap.normal_k, ap.orient_k, ap.max_neighbour_m, ap.min_spread_ratio)
     keep = np.flatnonzero(usable & (variation <= ap.max_variation))
-    if len(keep) < 2:
-        return fallback(f"{len(keep)} points with a normal")
+    if len(keep) < max(2, ap.min_normal_fraction * len(pts)):
+        # A sparse far view (scan stripes a centimetre apart): the few normals it has are noise.
+        return fallback(f"{len(keep)} of {len(pts)} points with a normal")
     p, n = pts[keep], normals[keep]
     seen, hidden = seen_pairs(p, n, cfg), inferred_pairs(p, n, cfg)
     mid, d, w, worst = (np.concatenate([a, b]) for a, b in zip(seen, hidden))
