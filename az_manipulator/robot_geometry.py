@@ -50,3 +50,14 @@ def start_qpos(arms: str, base_xy_yaw=(0.0, 0.0, 0.0), height_m: float = 0.0) ->
         q[ARM[side]] = START_ARM_QPOS
         q[FINGERS[side]] = START_FINGER_QPOS
     return q
+
+
+# The Panda hand's collision boxes in the TCP frame (TCP z = approach, y = the fingers' closing
+# line), from ManiSkill's panda URDF: the TCP is 0.1034 m along the hand's z, the hand's collision
+# mesh spans x +-0.0316, y -0.104..0.100, z -0.026..0.066 in the hand frame, and each finger
+# (its joint at hand z 0.0584, boxes up to 0.0545 further) is ~22 mm wide (x) and ~23 mm thick (y)
+# beyond its pad. (lo, hi) corners; ``FINGER_BOX_TCP`` is the +y finger at closing line 0 (shift it
+# by half the opening; the other finger mirrors it in y).
+HAND_BOX_TCP = ((-0.032, -0.104, -0.130), (0.032, 0.104, -0.037))
+FINGER_BOX_TCP = ((-0.011, 0.0, -0.045), (0.011, 0.023, 0.010))
+OPEN_FINGER_WIDTH_M = 0.08  # the pads' gap with the fingers fully open (each finger joint at 0.04)

@@ -9,6 +9,8 @@ look:
   search: hold                # the seed waits where it stands
 grasp:
   sampler: axis_aligned     # the seed's grasps (centres along the handle, closing across it)
+  clearance:
+    check: false             # the seed never tests whether the hand fits
   width_trim_pct: 0.0         # the full span of the points
   style: pinch                # the seed: an antipodal grasp, pads on the handle's middle
   knob_closing: vertical      # the seed had no preference: the start wrist roll

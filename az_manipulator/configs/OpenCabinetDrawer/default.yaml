@@ -43,6 +43,15 @@ grasp:
     max_side_contacts: 80    # seen contacts whose hidden opposite is inferred
     nms_m: 0.01              # pair middles within 1 cm ...
     nms_rad: 0.35            # ... closing within 20 deg of a better one: the same grasp
+  clearance:                 # the hand must fit where it grasps: candidates whose hand (21 cm across the
+                             # fingers, 6 cm thick) would sit in seen geometry rank last (clearance.py)
+    check: true
+    radius_m: 0.3            # obstacle points gathered this close to the handle (a table top, the floor)
+    voxel_m: 0.01
+    max_kept: 6000
+    margin_m: 0.01
+    max_points: 2            # a few strays are noise; a top or a neighbouring front shows dozens
+    penalty_m: 1.0           # blocked: after every clear candidate, kept as a last resort
   style: hook                # pads behind the bar or knob: pulling presses it onto them (a pinch holds
                              # only friction: the finger drives squeeze ~6 N on a 12 mm bar)
   hook_behind_m: 0.015       # hook: pads (TCP -9 mm .. +9.5 mm) start 6 mm behind the part (its depth is seen short)

@@ -61,10 +61,23 @@ class AntipodalParams:
 
 
 @dataclass
+class ClearanceParams:
+    """The hand-fits test of the grasp candidates (:mod:`.clearance`)."""
+    check: bool  # rank candidates whose hand would sit in seen geometry last (the seed has no such test)
+    radius_m: float  # obstacle points are gathered within this of the handle (per axis)
+    voxel_m: float  # ... merged over the steps before the grasp on this grid
+    max_kept: int  # ... at most this many (the newest)
+    margin_m: float  # the hand's boxes grown by this (the estimate's noise, the approach's wobble)
+    max_points: int  # more obstacle points than this inside the hand: the candidate is blocked
+    penalty_m: float  # a blocked candidate ranks as if this far from the handle's centre
+
+
+@dataclass
 class GraspParams:
     sampler: Literal["axis_aligned", "antipodal"]  # axis_aligned: centres along the handle's y or z
     # axis, closing across it (the seed's); antipodal: point pairs on the handle's own surface
     antipodal: AntipodalParams
+    clearance: ClearanceParams
     style: Literal["hook", "pinch"]  # "hook": finger pads behind the bar/knob, pulling presses it on them (default);
     # "pinch": pads on the part's middle, friction holds it (an antipodal grasp, the seed's)
     hook_behind_m: float  # hook: TCP this far behind the part's rear (pads reach 9 mm palm-wards)

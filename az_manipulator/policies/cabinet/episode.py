@@ -18,7 +18,9 @@ from az_manipulator.perception.cloud import largest_cluster
 from az_manipulator.planar import rot_z
 from az_manipulator.policies.cabinet import opening as O
 from az_manipulator.policies.cabinet import perception as P
+from az_manipulator.policies.cabinet.clearance import rank_by_clearance
 from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
+from az_manipulator.robot_geometry import OPEN_FINGER_WIDTH_M
 
 EPISODE_KEY = "episode"
 
@@ -55,6 +57,8 @@ class CabinetEpisode:
         h = cfg.handle
         self.handle_points = P.PointAccumulator(h.voxel_m, h.max_points)
         self.face_points = P.PointAccumulator(h.voxel_m, 4 * h.max_points)
+        c = cfg.grasp.clearance
+        self.obstacles = P.PointAccumulator(c.voxel_m, c.max_kept)  # seen geometry round the handle
         self.handle: P.HandleEstimate | None = None
         self.grasps: list[P.GraspCandidate] = []
         self.touched = False  # fingers have closed on (or near) the handle since it was last merged
@@ -68,6 +72,8 @@ class CabinetEpisode:
         self.history: deque[float] = deque(maxlen=HISTORY_STEPS)
         self.handle_now = np.zeros((0, 3))  # this step's handle points (for logs)
         self._estimated_from = 1  # merged handle points the current estimate was made from
+        self._unranked: list[P.GraspCandidate] = []  # this estimate's candidates before the hand-fits test
+        self._ranked_with = 1  # obstacle points the current ranking was made with
         # ---- handed on between behaviours (kept over attempts, as the trees expect)
         self.choice: GraspChoice | None = None  # PreGrasp / Grasp: the candidate and its roll
         self.X_WG_grasp: tuple[np.ndarray, np.ndarray] | None = None  # Grasp: (p_W, R_WG) it went for
@@ -86,6 +92,19 @@ class CabinetEpisode:
         self._update_progress(link_pts)
         if not self.touched and self._handle_grew():
             self._update_handle()
+        elif (self.cfg.grasp.clearance.check and not self.touched and self.handle_angle == 0.0 and self._unranked
+              and len(self.obstacles) >= REESTIMATE_GROWTH * self._ranked_with):
+            self.grasps = self._ranked(self._unranked)  # more of the surroundings seen: rank again
+
+    def obstacle_centre(self) -> np.ndarray | None:
+        """Where to gather obstacle points this step (the handle's centre), or None when the
+        hand-fits test is off or its candidates are settled (handle touched, door moved)."""
+        if not self.cfg.grasp.clearance.check or self.handle is None or self.touched or self.handle_angle != 0.0:
+            return None
+        return self.handle.centroid
+
+    def add_obstacles(self, pts: np.ndarray) -> None:
+        self.obstacles.add(pts)
 
     def _update_reference(self) -> None:
         """Freeze the closed front's reference once the handle is known (nothing has moved yet)."""
@@ -136,12 +155,22 @@ class CabinetEpisode:
         face = self.face_points.points if self.handle_angle == 0.0 else np.zeros((0, 3))
         self.handle = P.estimate_handle(pts, face, self.handle_points.steps_seen, self.cfg.handle)
         if self.handle is None:
-            self.grasps = []
+            self.grasps, self._unranked = [], []
             return
         grasps = P.grasp_candidates(self.handle, pts, self.cfg.grasp, self.cfg.handle.round_ratio)
+        self._unranked = grasps
+        grasps = self._ranked(grasps)
         if self.kind == "door" and self.hinge is not None and self.handle_angle != 0.0:
             grasps = [self._rotate_grasp(g, self.handle_angle) for g in grasps]
         self.grasps = grasps
+
+    def _ranked(self, grasps: list) -> list:
+        """``grasps`` ranked by whether the hand fits (closed fronts, with the test on)."""
+        if not self.cfg.grasp.clearance.check or self.handle_angle != 0.0:
+            return grasps
+        self._ranked_with = max(len(self.obstacles), 1)
+        return rank_by_clearance(grasps, self.obstacles.points, self.cfg.grasp.clearance, OPEN_FINGER_WIDTH_M,
+                                 lambda approach, closing: P.grasp_rotation(approach, closing, None))
 
     def _rotate_grasp(self, g: P.GraspCandidate, angle: float) -> P.GraspCandidate:
         Rz = rot_z(self.hinge.open_sign * angle)
@@ -182,7 +211,7 @@ class CabinetEpisode:
     def forget_handle(self) -> None:
         """After letting go: the handle may have moved, so merge it afresh."""
         self.handle_points.reset()
-        self.handle, self.grasps, self.touched = None, [], False
+        self.handle, self.grasps, self._unranked, self.touched = None, [], [], False
         self.handle_angle = self.progress if (self.kind == "door" and self.progress is not None) else 0.0
 
     def mark_at_limit(self) -> None:

@@ -12,13 +12,14 @@ import numpy as np
 from az_manipulator.behavior.blackboard import FeatureBoard
 from az_manipulator.policies.base import Policy, task_of
 from az_manipulator.policies.cabinet import perception as P
+from az_manipulator.policies.cabinet.clearance import obstacle_points
 from az_manipulator.policies.cabinet.behaviours import FINGER_WIDTH, Q, SIDE, TCP, TCP_SPEED, CabinetRobot
 from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
 from az_manipulator.policies.cabinet.episode import EPISODE_KEY, CabinetEpisode
 from az_manipulator.policies.cabinet.tree import door_tree, drawer_tree
 from az_manipulator.robot_geometry import finger_width
 
-HANDLE, LINK = 0, 1  # columns of the cabinet tasks' seg masks: [handle, target link, robot]
+HANDLE, LINK, ROBOT = 0, 1, 2  # columns of the cabinet tasks' seg masks: [handle, target link, robot]
 
 
 def load_cabinet_config(env_name: str, config) -> CabinetPolicyConfig:
@@ -51,6 +52,10 @@ class OpenCabinetPolicy(Policy):
     # ------------------------------------------------------------------ perception
     def perceive(self, obs: dict, q: np.ndarray) -> None:
         handle, link = P.target_points(obs["pointcloud"], HANDLE, LINK)
+        centre = self.episode.obstacle_centre()
+        if centre is not None:  # only while the candidates may still change: the closed, untouched front
+            c = self.cfg.grasp.clearance
+            self.episode.add_obstacles(obstacle_points(obs["pointcloud"], HANDLE, LINK, ROBOT, centre, c.radius_m))
         self.episode.update(handle, link)
         X_WG = self.kinematics.tcp_pose(q, SIDE)
         prev = self.board.get(TCP, None)
