@@ -72,16 +72,19 @@ def swing_on_board(cfg, width_m):
 
 
 @pytest.mark.parametrize("finger_slip", [True, False])
-def test_a_pinch_sliding_out_of_the_fingers_fails_the_swing_at_once(finger_slip):
+def test_a_pinch_sliding_out_of_the_fingers_fails_the_swing_once_the_hand_leads(finger_slip):
     board, swing = swing_on_board(door_cfg(finger_slip=finger_slip), 0.054)
     assert swing.pinched
     for width in (0.040, 0.018, 0.018, 0.018, 0.018):  # the fingers settle on the bar
         board.set(FINGER_WIDTH, width)
         swing.observe()
         assert swing.slipped() is None
-    board.set(FINGER_WIDTH, 0.011)  # ... and close past it, the hand not yet ahead of the door
+    board.set(FINGER_WIDTH, 0.011)  # ... and close past it, the hand not yet ahead of the door:
+    swing.observe()  # a squeeze, not yet a slip
+    assert swing.slipped() is None
+    d = swing.cfg.door
+    swing.hand_angle = lambda: 0.6 * d.slip_m / swing.episode.hinge.width_m  # the hand 0.6 slip_m ahead
     if not finger_slip:
-        swing.observe()
         assert swing.slipped() is None
         return
     assert swing.update() == Status.FAILURE

@@ -207,7 +207,8 @@ class FingerWatch:
     """A pinch's finger opening over a swing: where the fingers settled on the part (still for
     ``FINGERS_SETTLED_STEPS``; they may still be closing when the swing starts), and whether they
     closed ``PINCH_CLOSED_FURTHER_M`` past it since: the part is sliding out of them, seen steps
-    before the hand gets ``slip_m`` ahead of the door (which has stopped by then)."""
+    before the hand gets the full ``slip_m`` ahead of the door (which has stopped by then); the
+    swing counts it once the hand is halfway there."""
 
     def __init__(self):
         self.settled_m: float | None = None
@@ -271,7 +272,11 @@ class SwingDoor(OpeningMotion):
         ahead = (hand - (e.progress if e.progress is not None else hand)) * e.hinge.width_m
         if not self.holding() or ahead > self.cfg.door.slip_m:
             return f"handle slipped at {e.progress or 0.0:.2f} rad (hand {hand:.2f} rad)"
-        if self.cfg.door.finger_slip and self.pinched and self.fingers.closed_further:
+        # Fingers closing further alone do not tell a slip from a squeeze (a firm pinch on a
+        # procedural bar closed 6.7 mm, real slips 6.0-6.4 mm): the hand must be on its way
+        # ahead of the door too, halfway to the plain slip test (as the drawer's pull judges).
+        if (self.cfg.door.finger_slip and self.pinched and self.fingers.closed_further
+                and ahead > self.cfg.door.slip_m / 2):
             return (f"handle slipped out of the pinch at {e.progress or 0.0:.2f} rad (fingers "
                     f"{self.fingers.settled_m * 1000:.1f} -> {self.read(FINGER_WIDTH) * 1000:.1f} mm)")
         return None
