@@ -18,6 +18,7 @@ perception:
   clutter_below_m: 0.04
   clutter_above_m: 0.06
   rim_face_tol_m: 0.006
+  rim_min_sectors: 6           # a rim is seen nearly all round; a handle over the bucket in 2-4 directions
 belief:
   smoothing: 0.5
   gate_m: 0.1

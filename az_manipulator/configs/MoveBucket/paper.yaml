@@ -4,6 +4,8 @@
 # code ran them on step counters). Everything not below is as in default.yaml.
 base: default
 variant: paper
+perception:
+  rim_min_sectors: 0           # the seed's rim: the highest slice full enough
 belief:
   held_reference: height_actuator  # the seed's: the rim rises with the body
 decision:

@@ -24,6 +24,8 @@ class BucketPerceptionParams:
     clutter_below_m: float  # ... from this far below the rim top ...
     clutter_above_m: float  # ... to this far above it
     rim_face_tol_m: float  # points this close to the rim's top face (or on the wall below it) are rim
+    rim_min_sectors: int  # the rim slice must cover this many of 12 directions round the bucket (a
+    # ring, not a handle's grip standing over it); 0: the seed's highest full slice
 
 
 @dataclass

@@ -80,8 +80,28 @@ def fit_circle(xy: np.ndarray) -> tuple[np.ndarray, float] | None:
     return centre, float(np.sqrt(r2))
 
 
-def estimate_rim(points, cfg: RimConfig | None = None) -> RimEstimate:
-    """Rim of the bucket whose points (metres, world frame, floor and robot removed) are given."""
+RING_SECTORS = 12  # directions round the bucket's axis a rim slice's coverage is counted in
+RING_MIN_RADIUS = 0.5  # ... from its points at least this share of the bucket's radius out
+
+
+def ring_sectors(slice_xy: np.ndarray, centre_xy: np.ndarray, radius_m: float) -> int:
+    """How many of :data:`RING_SECTORS` directions round ``centre_xy`` a slice's points cover,
+    counting those at least :data:`RING_MIN_RADIUS` of ``radius_m`` out: a rim is a ring seen
+    nearly all round from above; a handle standing over the bucket is a line across it."""
+    rel = slice_xy - centre_xy
+    out = np.linalg.norm(rel, axis=1) >= RING_MIN_RADIUS * radius_m
+    if not np.any(out):
+        return 0
+    k = ((np.arctan2(rel[out, 1], rel[out, 0]) + np.pi) / (2 * np.pi) * RING_SECTORS).astype(int) % RING_SECTORS
+    return int(len(np.unique(k)))
+
+
+def estimate_rim(points, cfg: RimConfig | None = None, min_sectors: int = 0) -> RimEstimate:
+    """Rim of the bucket whose points (metres, world frame, floor and robot removed) are given.
+
+    ``min_sectors`` > 0: the rim slice must also be a ring, its points covering at least that many
+    of :data:`RING_SECTORS` directions round the bucket (a tall handle's grip can fill a slice
+    above a thin rim's); 0: the seed's rule, the highest slice full enough."""
     cfg = cfg or default_config().rim
     p = as_points(points)
     if len(p) < cfg.min_points:
@@ -96,7 +116,14 @@ def estimate_rim(points, cfg: RimConfig | None = None) -> RimEstimate:
     full = np.flatnonzero(counts >= need)
     if len(full) == 0:
         return RimEstimate(False)
-    rim_lo = his[full[0]] - cfg.slice_m
+    pick = full[0]
+    if min_sectors > 0:
+        lo_xy, hi_xy = np.percentile(p[:, :2], [2, 98], axis=0)
+        centre_xy, radius = (lo_xy + hi_xy) / 2, float(np.max(hi_xy - lo_xy)) / 2
+        rings = [i for i in full if ring_sectors(p[(z > his[i] - cfg.slice_m) & (z <= his[i]), :2], centre_xy,
+                                                 radius) >= min_sectors]
+        pick = rings[0] if rings else pick  # no ring at all: the seed's rule
+    rim_lo = his[pick] - cfg.slice_m
     window = p[(z > rim_lo - cfg.slice_m / 2) & (z <= rim_lo + 1.5 * cfg.slice_m)]
     height = _top_surface_height(window[:, 2], cfg)
     upper = p[(z > height - cfg.slice_m) & (z <= height + cfg.top_band_m)]
@@ -150,7 +177,7 @@ class BucketView:
 
 
 def bucket_view(points: np.ndarray, p: BucketPerceptionParams, rim_cfg: RimConfig | None = None) -> BucketView:
-    rim: RimEstimate = estimate_rim(points, rim_cfg or default_config().rim)
+    rim: RimEstimate = estimate_rim(points, rim_cfg or default_config().rim, p.rim_min_sectors)
     if not rim.seen:
         return BucketView(False, n_points=len(points))
     c = rim.centre_m[:2]
