@@ -11,6 +11,7 @@ lives in attributes (one attempt's) and in the episode object
 from __future__ import annotations
 
 import math
+from typing import Protocol
 
 import numpy as np
 from py_trees.common import Status
@@ -21,8 +22,8 @@ from az_manipulator.planning.ik import GripperTarget
 from az_manipulator.planning.postures import tcp_rotation
 from az_manipulator.policies.bucket.config import MoveBucketConfig
 from az_manipulator.policies.bucket.episode import HoldPlan
-from az_manipulator.policies.dual_arm import (EPISODE_KEY, CountAttempt, EpisodeCondition, JointTargetMotion,
-                                             KeepTarget)
+from az_manipulator.policies.dual_arm import (EPISODE_KEY, CountAttempt, DualArmRobot, EpisodeCondition,
+                                             JointTargetMotion, KeepTarget)
 from az_manipulator.robot_geometry import BASE_XY, BASE_YAW, BOTH_ARMS, HEIGHT, HEIGHT_RANGE_M
 
 TARGET_XY = np.zeros(2)  # the task's target in the world frame: the platform, centred on the origin (a task fact)
@@ -35,6 +36,13 @@ def _targets(centre_W, rim_dir_right, radius, z, R_right, R_left, pos_tol, rot_t
     c = np.array([centre_W[0], centre_W[1], z])
     return [GripperTarget("right", c + d * radius, R_right, pos_tol, rot_tol),
             GripperTarget("left", c - d * radius, R_left, pos_tol, rot_tol)]
+
+
+class BucketRobot(DualArmRobot, Protocol):
+    """The bucket policy as its leaves see it: a dual-arm robot that also says the height a held
+    bucket's rim is predicted from (``belief.held_reference``; None: the height actuator's)."""
+
+    def lift_reference_z(self, q: np.ndarray) -> float | None: ...
 
 
 class _BucketFacts:

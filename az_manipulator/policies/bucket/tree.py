@@ -22,11 +22,11 @@ from __future__ import annotations
 import py_trees
 
 from az_manipulator.behavior.blackboard import FeatureBoard
-from az_manipulator.policies.bucket.behaviours import (BackOff, BucketDelivered, Carry, CloseOnRim,
+from az_manipulator.policies.bucket.behaviours import (BackOff, BucketRobot, BucketDelivered, Carry, CloseOnRim,
                                                        CountAttemptHandsOn, LetGo, Lift, PlanGrasp, PlanHug,
                                                        ReachPrePose, SeeBucket, SetDown, Squeeze, ThickRim, ThinRim)
 from az_manipulator.policies.bucket.config import MoveBucketConfig
-from az_manipulator.policies.dual_arm import AttemptsLeft, DualArmRobot, HoldStill, Never
+from az_manipulator.policies.dual_arm import AttemptsLeft, HoldStill, Never
 
 Sequence = py_trees.composites.Sequence
 Selector = py_trees.composites.Selector
@@ -34,7 +34,7 @@ Selector = py_trees.composites.Selector
 GRASPS_THIN_RIMS = {"hug_all": False, "grasp_thin_rims": True}  # decision.hold -> GraspRim in the tree
 
 
-def build_tree(board: FeatureBoard, robot: DualArmRobot, cfg: MoveBucketConfig) -> py_trees.behaviour.Behaviour:
+def build_tree(board: FeatureBoard, robot: BucketRobot, cfg: MoveBucketConfig) -> py_trees.behaviour.Behaviour:
     b = cfg.budgets
 
     def motion(cls, name: str, budget: int):
