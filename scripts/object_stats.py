@@ -135,12 +135,13 @@ def measure_cabinet(env, obs, task: str) -> dict:
 
 def measure_bucket(env, obs) -> dict:
     """The rim as the MoveBucket policy perceives it (its own estimator), and the bucket's top."""
-    from az_manipulator.policies.bucket.perception import bucket_points, estimate_rim
+    from az_manipulator.perception.config import default_config
+    from az_manipulator.policies.bucket.perception import bucket_points, default_perception, estimate_rim
     from az_manipulator.sim.single import only
 
     u = env.unwrapped
     pts = bucket_points(obs)  # the policy's own cut
-    rim = estimate_rim(pts)
+    rim = estimate_rim(pts, default_config().rim, default_perception().rim_min_sectors)  # ... and its rim rule
     mass_kg = sum(link.get_mass() for link in only(u.bucket).get_links())  # what the arms must lift
     row = dict(model=u.model_id, target="bucket", object_points=len(pts), mass_kg=float(mass_kg),
                top_m=float(np.max(pts[:, 2])) if len(pts) else np.nan, rim_seen=bool(rim.seen))

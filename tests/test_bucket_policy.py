@@ -117,6 +117,21 @@ def test_rim_lip_and_handle_clutter_from_a_synthetic_bucket():
     assert v.handle_clutter[wire_side].sum() > 30 and v.handle_clutter[free_side].sum() == 0
 
 
+def test_a_grip_standing_over_a_thin_rim_is_no_rim_but_the_seeds_rule_takes_it():
+    """A 1 cm rim and, 8 cm above it, a handle's grip: a dense bar across the middle that fills
+    its slice better than the thin rim. The ring test keeps the rim; the seed's highest full
+    slice (the paper variant) reads the grip."""
+    c, top = np.array([0.5, -0.2]), 0.34
+    body = np.concatenate([ring(c, 0.165, 0.175, top, step=0.004), wall(c, 0.175, 0.12, top)])
+    gy, gz = np.meshgrid(np.arange(-0.06, 0.06, 0.002), np.arange(top + 0.07, top + 0.09, 0.002))
+    grip = np.column_stack([np.full(gy.size, c[0]), c[1] + gy.ravel(), gz.ravel()])
+    pts = np.concatenate([body, np.repeat(grip, 3, axis=0)])
+    d, p = MoveBucketConfig.load("default").perception, MoveBucketConfig.load("paper").perception
+    assert d.rim_min_sectors > 0 == p.rim_min_sectors
+    assert abs(bucket_view(pts, d).rim_z - top) < 0.01
+    assert bucket_view(pts, p).rim_z > top + 0.05
+
+
 def test_tracker_follows_a_held_bucket_and_sees_a_slip():
     t = BucketTracker(smoothing=0.5, gate_m=0.1)
     q = np.r_[0.0, 0.0, 0.0, 0.3, np.zeros(18)]
