@@ -21,7 +21,7 @@ look:                         # a handle too small to see from the start pose (1
   settle_steps: 6             # merge this many steps there before going on
 grasp:
   sampler: axis_aligned      # antipodal (grasp_sampler.py) measured worse on the real dev drawers:
-                             # 2/12 on 19179, 20555, 22301 at levels 0-3 (axis_aligned: 10/12), see the grasp16 report
+                             # 2/12 on 19179, 20555, 22301 at levels 0-3 (axis_aligned: 10/12); docs/results/README.md
   antipodal:                 # the antipodal sampler's parameters (read with sampler: antipodal only)
     min_points: 12           # fewer merged points: the axis-aligned grasps, labelled fallback(...)
     max_points: 300          # evenly strided down to this many (normals + pairs in a few ms)
