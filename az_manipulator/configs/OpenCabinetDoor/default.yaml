@@ -21,7 +21,7 @@ look:                         # a handle too small to see from the start pose (1
   reached_m: 0.05
   settle_steps: 6             # merge this many steps there before going on
 grasp:
-  sampler: axis_aligned    # antipodal not yet measured on doors: the seed's axis-aligned grasps
+  sampler: axis_aligned    # antipodal opened 4/12 real dev door episodes at levels 0-3 (axis_aligned: 10/12)
   antipodal:                 # the antipodal sampler's parameters (read with sampler: antipodal only)
     min_points: 12           # fewer merged points: the axis-aligned grasps, labelled fallback(...)
     max_points: 300          # evenly strided down to this many (normals + pairs in a few ms)
