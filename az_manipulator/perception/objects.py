@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from az_manipulator.obs_format import qpos_from_agent
 from az_manipulator.perception.cloud import largest_cluster
 from az_manipulator.robot_geometry import BASE_XY
 
@@ -40,3 +41,10 @@ def largest_object(points: np.ndarray, p) -> np.ndarray:
 def object_cloud(obs: dict, base_xy: np.ndarray, p) -> np.ndarray:
     """The task's object this step: :func:`object_points` then :func:`largest_object`."""
     return largest_object(object_points(obs, base_xy, p), p)
+
+
+def observed_object_cloud(obs: dict, p) -> np.ndarray:
+    """:func:`object_cloud` with the base position read from the observation's dual-arm agent
+    vector (for figures, tests and statistics, which hold an observation, not the policy's ``q``)."""
+    base_xy = qpos_from_agent(np.asarray(obs["agent"], float), "dual")[BASE_XY]
+    return object_cloud(obs, base_xy, p)

@@ -29,12 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from az_manipulator.obs_format import qpos_from_agent
 from az_manipulator.perception.cloud import as_points
-from az_manipulator.perception.objects import object_cloud
+from az_manipulator.perception.objects import observed_object_cloud
 from az_manipulator.perception.config import RimConfig, default_config
 from az_manipulator.policies.bucket.config import BucketPerceptionParams
-from az_manipulator.robot_geometry import BASE_XY
 
 
 # ---------------------------------------------------------------------- the rim
@@ -54,9 +52,7 @@ def bucket_points(obs: dict, p: BucketPerceptionParams | None = None) -> np.ndar
     (:func:`~az_manipulator.perception.objects.object_cloud` with the ``default`` variant's
     ``perception`` section unless ``p`` is given): what the figures, tests and object statistics
     measure is what the policy sees."""
-    p = p or default_perception()
-    base_xy = qpos_from_agent(np.asarray(obs["agent"], float), "dual")[BASE_XY]
-    return object_cloud(obs, base_xy, p)
+    return observed_object_cloud(obs, p or default_perception())
 
 
 @functools.lru_cache(maxsize=1)

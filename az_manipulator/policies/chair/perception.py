@@ -37,9 +37,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from az_manipulator.obs_format import qpos_from_agent
 from az_manipulator.perception.cloud import as_points, pca, robust_range
-from az_manipulator.perception.objects import object_cloud
+from az_manipulator.perception.objects import observed_object_cloud
 from az_manipulator.perception.config import ChairConfig, default_config
 from az_manipulator.planar import to_robot, to_world
 from az_manipulator.policies.chair.config import ChairPerceptionParams
@@ -65,9 +64,7 @@ def chair_points(obs: dict, p: ChairPerceptionParams | None = None) -> np.ndarra
     (:func:`~az_manipulator.perception.objects.object_cloud` with the ``default`` variant's
     ``perception`` section unless ``p`` is given): what the figures and tests measure is what
     the policy sees."""
-    p = p or default_perception()
-    base_xy = qpos_from_agent(np.asarray(obs["agent"], float), "dual")[BASE_XY]
-    return object_cloud(obs, base_xy, p)
+    return observed_object_cloud(obs, p or default_perception())
 
 
 @functools.lru_cache(maxsize=1)
