@@ -24,9 +24,12 @@ def obstacle_points(pointcloud: dict, handle_col: int, link_col: int, robot_col:
     xyz = np.asarray(pointcloud["xyz"])
     if xyz.ndim != 2 or len(xyz) == 0:
         return np.zeros((0, 3))
+    c = np.asarray(centre, xyz.dtype)
+    # One axis over the whole cloud (192k points a step until the grasp), the other two on what
+    # is left: a small share of the cloud lies within the radius in x.
     with np.errstate(invalid="ignore"):
-        near = np.all(np.abs(xyz - np.asarray(centre, xyz.dtype)) < radius_m, axis=1)
-    rows = np.flatnonzero(near)
+        rows = np.flatnonzero(np.abs(xyz[:, 0] - c[0]) < radius_m)
+        rows = rows[np.all(np.abs(xyz[rows, 1:] - c[1:]) < radius_m, axis=1)]
     seg = np.asarray(pointcloud["seg"])[rows].astype(bool)
     keep = ~(seg[:, handle_col] | seg[:, link_col] | seg[:, robot_col])
     return xyz[rows[keep]].astype(np.float64)

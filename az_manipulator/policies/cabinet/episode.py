@@ -92,16 +92,19 @@ class CabinetEpisode:
         self._update_progress(link_pts)
         if not self.touched and self._handle_grew():
             self._update_handle()
-        elif (self.cfg.grasp.clearance.check and not self.touched and self.handle_angle == 0.0 and self._unranked
+        elif (self._clearance_open() and self._unranked
               and len(self.obstacles) >= REESTIMATE_GROWTH * self._ranked_with):
             self.grasps = self._ranked(self._unranked)  # more of the surroundings seen: rank again
 
+    def _clearance_open(self) -> bool:
+        """The hand-fits test is on and its candidates may still change: the front is closed
+        and untouched (a moved door's candidates are rotated ones, a touched handle is settled)."""
+        return self.cfg.grasp.clearance.check and not self.touched and self.handle_angle == 0.0
+
     def obstacle_centre(self) -> np.ndarray | None:
-        """Where to gather obstacle points this step (the handle's centre), or None when the
-        hand-fits test is off or its candidates are settled (handle touched, door moved)."""
-        if not self.cfg.grasp.clearance.check or self.handle is None or self.touched or self.handle_angle != 0.0:
-            return None
-        return self.handle.centroid
+        """Where to gather obstacle points this step (the handle's centre), or None when no
+        ranking will read them (:meth:`_clearance_open`) or no handle is known yet."""
+        return self.handle.centroid if self._clearance_open() and self.handle is not None else None
 
     def add_obstacles(self, pts: np.ndarray) -> None:
         self.obstacles.add(pts)
@@ -166,7 +169,7 @@ class CabinetEpisode:
 
     def _ranked(self, grasps: list) -> list:
         """``grasps`` ranked by whether the hand fits (closed fronts, with the test on)."""
-        if not self.cfg.grasp.clearance.check or self.handle_angle != 0.0:
+        if not self._clearance_open():
             return grasps
         self._ranked_with = max(len(self.obstacles), 1)
         return rank_by_clearance(grasps, self.obstacles.points, self.cfg.grasp.clearance, OPEN_FINGER_WIDTH_M,
