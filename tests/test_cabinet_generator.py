@@ -148,7 +148,7 @@ def test_joints(specs, model_id):
             assert 0.6 * depth - 1e-6 <= j.upper <= 0.9 * depth + 1e-6
         else:
             assert j.type == "revolute" and j.axis in ((0.0, 0.0, 1.0), (0.0, 0.0, -1.0))
-            assert np.pi / 2 <= j.upper <= 2.1
+            assert np.pi / 2 <= j.upper <= np.pi
 
 
 @pytest.mark.parametrize("model_id", [e.model_id for e in ALL_ENTRIES])
@@ -207,7 +207,7 @@ def test_handles_are_reachable_and_graspable(specs, model_id):
             lo, hi = world_aabb(part, poses[link.name])
             assert hi[0] <= face_x + 0.0011  # handles stand in front of the front
             if part.name in ("handle_bar", "handle_knob"):
-                assert face_x - hi[0] >= 0.025 - 1e-9  # room for a finger behind it
+                assert face_x - hi[0] >= 0.006 - 1e-9  # some room behind it, if only a fingertip's
             if part.name == "handle_bar":
                 assert 0.06 - 1e-9 <= np.max(hi - lo) <= 0.30 + 1e-9
 
@@ -217,6 +217,11 @@ def test_layout_variety(specs):
     assert styles == {"horizontal_bar", "vertical_bar", "knob", "edge_pull"}
     sides = {s for _, spec in specs.values() for s in spec.meta["hinge_sides"].values()}
     assert sides == {"left", "right"}
+    layouts = [spec.meta["layout"] for e, spec in specs.values() if e.kind == "drawer"]
+    assert 0.1 <= layouts.count("table") / len(layouts) <= 0.45, layouts
+    ranges = [spec.joint_of(n).upper for e, spec in specs.values() if e.kind == "door"
+              for n in spec.meta["target_links"]]
+    assert max(ranges) > 2.9 and min(ranges) < 1.8  # from cupboards to refrigerators
     for _, spec in specs.values():
         rows = spec.meta["rows"]
         if "doors2" in rows:
@@ -289,3 +294,36 @@ def test_export_partnet_layout(specs, model_id, tmp_path):
     meshes = {m.get("filename") for m in root.iter("mesh")}
     assert all((tmp_path / m).is_file() for m in meshes)
     assert len(list((tmp_path / "textured_objs").glob("*.obj"))) == sum(len(lk.parts) for lk in spec.links)
+
+
+def _handle_gap(link) -> float:
+    """Clear space between the front and the back of a bar or knob (link frame, rest pose)."""
+    front = next(p for p in link.parts if p.name in ("drawer_front", "door_panel"))
+    face_x = world_aabb(front, np.eye(4))[0][0]
+    grips = [world_aabb(p, np.eye(4)) for p in link.parts if p.name in ("handle_bar", "handle_knob")]
+    return min(face_x - hi[0] for _, hi in grips) if grips else np.nan
+
+
+def test_handles_range_from_close_to_the_front_to_a_finger_away(specs):
+    gaps = np.array([_handle_gap(link) for _, spec in specs.values() for link in moving_links(spec)])
+    gaps = gaps[np.isfinite(gaps)]
+    assert (gaps < 0.02).mean() >= 0.3 and (gaps >= 0.025).mean() >= 0.3
+
+
+@pytest.mark.parametrize("model_id", [e.model_id for e in ALL_ENTRIES if e.kind == "drawer"])
+def test_tables_stand_on_legs_under_an_overhanging_top(specs, model_id):
+    _, spec = specs[model_id]
+    if spec.meta["layout"] != "table":
+        pytest.skip("not a table")
+    parts = {p.name: world_aabb(p, np.eye(4)) for p in spec.links[0].parts}
+    top_lo, top_hi = parts["table_top"]
+    legs = [parts[f"leg_{i}"] for i in range(4)]
+    case_bottom = parts["frame_bottom"][0][2]
+    assert all(lo[2] == pytest.approx(0.0) and hi[2] == pytest.approx(case_bottom) for lo, hi in legs)
+    assert case_bottom >= 0.25  # leg room: nothing but legs under the drawers
+    poses = link_poses(spec)
+    for name in spec.meta["target_links"]:
+        front = next(p for lk in spec.links if lk.name == name for p in lk.parts if p.name == "drawer_front")
+        lo, hi = world_aabb(front, poses[name])
+        assert hi[2] <= top_lo[2] + 1e-9  # under the top
+    assert top_lo[0] < min(lo[0] for lo, _ in legs)  # the top reaches past the case's front

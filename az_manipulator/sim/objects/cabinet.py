@@ -16,10 +16,18 @@ outer vertical edges, so a door swings past the side panel without touching it.
 
 "Left" and "right" are as seen by someone facing the cabinet's front (looking along +x):
 left is +y.
+
+Tables (drawer cabinets only, ``meta["layout"] == "table"``): the drawers hang in a case under
+an overhanging top that stands on four legs, so the drawers sit high with the top's edge above
+their handles and nothing but legs below them.
+
+The ranges follow what real models have and earlier versions lacked (``scripts/object_stats.py``
+measured the gap): door ranges up to pi, handles that stand only a few millimetres off the front,
+small knobs, door handles right at the free edge, low cabinets.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -33,6 +41,11 @@ MIN_SCALE, MAX_SCALE = 0.25, 2.0  # the dataset's scales lie in 0.28-0.81
 # Reachability: the mobile Panda's hand works up to about 1.4 m; keep the body a bit lower.
 MAX_HEIGHT = 1.3
 MAX_DEPTH = 0.62
+# A door opens to U(lo, hi) rad: real cupboards stop at 90 degrees, refrigerators and safes near 180.
+DOOR_RANGE_RAD = (np.pi / 2, np.pi)
+# Clear space behind a bar or knob: half the handles stand close to the front as most real ones
+# do (a finger's width or less), half leave a full finger's room.
+LOW_STANDOFF_M, HIGH_STANDOFF_M = (0.006, 0.02), (0.02, 0.05)
 # Smallest useful interior height of a row, metres.
 MIN_ROW_HEIGHT = {"drawer": 0.075, "doors": 0.16, "open": 0.10}
 
@@ -94,6 +107,15 @@ def _luminance(c) -> float:
 # Random choices that stay fixed for one cabinet
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
+class _Table:
+    """Top and legs of a table-style cabinet."""
+
+    overhang: float  # the top reaches this far past the case, front, back and sides
+    top_t: float  # thickness of the top
+    leg: float  # side of the square legs
+
+
+@dataclass(frozen=True)
 class _Style:
     panel_t: float  # body panels
     front_t: float  # drawer fronts and door panels
@@ -101,10 +123,16 @@ class _Style:
     gap: float  # fronts stand this far in front of the body's front face
     reveal: float  # half the gap between neighbouring fronts
     clearance: float  # drawer box to bay, every side
-    plinth: float  # height of the recessed kick board (0: sides stand on the floor)
+    plinth: float  # height of the recessed kick board (0: sides stand on the floor); a table's leg room
     body_color: Color
     front_color: Color
     handle_color: Color
+    top_t: float = 0.0  # thickness of the top panel (0: panel_t); a table's top is thicker
+    table: _Table | None = None
+
+    @property
+    def top_thickness(self) -> float:
+        return self.top_t or self.panel_t
 
 
 def _sample_style(rng: np.random.Generator) -> _Style:
@@ -172,8 +200,10 @@ def generate_cabinet(seed: int, kind: str, scale: float, num_target_links: int) 
     rng = np.random.default_rng(seed)
     style = _sample_style(rng)
     rows = _plan_required_rows(rng, kind, num_target_links)
-    dims = _sample_size(rng, scale, _min_body_height(rows, style))
-    rows = _add_optional_rows(rng, kind, rows, dims, style)
+    outer = _sample_size(rng, scale, _min_body_height(rows, style))
+    dims, style = _as_table(rng, kind, rows, outer, style)
+    if style.table is None:
+        rows = _add_optional_rows(rng, kind, rows, dims, style)
     _place_rows(rows, dims, style)
 
     body = LinkSpec("body", _body_parts(rng, rows, dims, style))
@@ -190,7 +220,8 @@ def generate_cabinet(seed: int, kind: str, scale: float, num_target_links: int) 
         "target_joints": target_joints,
         "handle_styles": handle_styles,
         "hinge_sides": hinge_sides,
-        "size_xyz": [dims.depth, dims.width, dims.height],
+        "size_xyz": [outer.depth, outer.width, outer.height],
+        "layout": "table" if style.table is not None else "cabinet",
         "rows": [r.content if r.content != "doors" else f"doors{r.n_doors}" for r in rows],
         "frame": "front faces -x, bottom at z=0, body centred on x=y=0; left = +y",
     }
@@ -226,19 +257,20 @@ def _plan_required_rows(rng: np.random.Generator, kind: str, n_targets: int) -> 
 
 
 def _min_body_height(rows: list[_Row], style: _Style) -> float:
-    panels = (len(rows) + 1) * style.panel_t
+    panels = len(rows) * style.panel_t + style.top_thickness
     return style.plinth + panels + sum(r.min_height for r in rows) + 0.02
 
 
 def _sample_size(rng: np.random.Generator, scale: float, min_height: float) -> _Dims:
     """Outer size with bounding-box diagonal 2 * scale and plausible proportions."""
     diag = 2.0 * scale
-    # Real cabinets are 0.35-0.6 m deep and 0.5 m or more tall; small scales cannot reach that,
+    # Real cabinets are 0.35-0.6 m deep and 0.4 m or more tall; small scales cannot reach that,
     # so the floors shrink with the diagonal.
     min_depth = min(0.35, 0.38 * diag)
-    min_height = max(min_height, min(0.5, 0.5 * diag))
+    min_height = max(min_height, min(0.4, 0.45 * diag))
     for _ in range(200):
-        ratios = np.array([rng.uniform(0.6, 1.4), rng.uniform(0.45, 0.8), rng.uniform(0.6, 1.6)])
+        # Heights from 0.45 of the width-ish ratio: low chests and sideboards put drawers near the floor.
+        ratios = np.array([rng.uniform(0.6, 1.4), rng.uniform(0.45, 0.8), rng.uniform(0.45, 1.6)])
         width, depth, height = ratios / np.linalg.norm(ratios) * diag
         if (min_height <= height <= MAX_HEIGHT and min_depth <= depth <= MAX_DEPTH
                 and depth <= 1.2 * width and width >= 0.3 * diag):
@@ -249,6 +281,40 @@ def _sample_size(rng: np.random.Generator, scale: float, min_height: float) -> _
     depth = float(min(0.55 * rest, MAX_DEPTH))
     width = float(np.sqrt(max(rest**2 - depth**2, 1e-4)))
     return _Dims(width, depth, height)
+
+
+# Tables: how often a drawer cabinet is one, and the least leg room that makes it one.
+TABLE_PROBABILITY = 0.25
+MIN_LEG_ROOM = 0.25
+TABLE_ROW_HEIGHT = (0.09, 0.16)  # interior height of a drawer in a table's case
+
+
+def _as_table(rng: np.random.Generator, kind: str, rows: list[_Row], outer: _Dims,
+              style: _Style) -> tuple[_Dims, _Style]:
+    """Turn a drawer cabinet of outer size ``outer`` into a table (a case of drawers under an
+    overhanging top, on legs) with probability TABLE_PROBABILITY, when there is leg room.
+    Returns the case's size and the style; the top's overhang keeps the outer size."""
+    if kind != "drawer" or rng.random() >= TABLE_PROBABILITY:
+        return outer, style
+    table = _Table(overhang=float(rng.uniform(0.015, 0.05)), top_t=float(rng.uniform(0.025, 0.04)),
+                   leg=float(rng.uniform(0.035, 0.06)))
+    interior = sum(float(rng.uniform(*TABLE_ROW_HEIGHT)) for _ in rows)
+    leg_room = outer.height - table.top_t - len(rows) * style.panel_t - interior
+    case = _Dims(outer.width - 2 * table.overhang, outer.depth - 2 * table.overhang, outer.height)
+    if leg_room < MIN_LEG_ROOM or case.depth < 0.25 or case.width < 0.3:
+        return outer, style
+    return case, replace(style, plinth=float(leg_room), top_t=table.top_t, table=table)
+
+
+def _table_top_and_legs(dims: _Dims, style: _Style) -> list[Part]:
+    """The top slab over the case (reaching ``overhang`` past it) and four legs under it."""
+    table, c = style.table, style.body_color
+    w2, d2, h = dims.width / 2, dims.depth / 2, dims.height
+    o, s = table.overhang, table.leg
+    parts = [_box("table_top", (-d2 - o, -w2 - o, h - table.top_t), (d2 + o, w2 + o, h), c)]
+    for i, (x, y) in enumerate(((-d2, -w2), (-d2, w2 - s), (d2 - s, -w2), (d2 - s, w2 - s))):
+        parts.append(_box(f"leg_{i}", (x, y, 0.0), (x + s, y + s, style.plinth), c))
+    return parts
 
 
 def _free_height(rows: list[_Row], dims: _Dims, style: _Style) -> float:
@@ -281,7 +347,7 @@ def _add_optional_rows(rng: np.random.Generator, kind: str, rows: list[_Row], di
 def _place_rows(rows: list[_Row], dims: _Dims, style: _Style) -> None:
     """Set each row's bay (``z0``, ``z1``) and the z range its fronts cover."""
     t = style.panel_t
-    bottom, top = style.plinth + t, dims.height - t
+    bottom, top = style.plinth + t, dims.height - style.top_thickness
     available = top - bottom - (len(rows) - 1) * t
     minimum = sum(r.min_height for r in rows)
     weights = np.array([r.weight for r in rows])
@@ -294,7 +360,9 @@ def _place_rows(rows: list[_Row], dims: _Dims, style: _Style) -> None:
         row.z0, row.z1 = float(z), float(z + h)
         # Overlay fronts reach the middle of the shelf between rows, or the outer edges.
         lower_edge = style.plinth if i == 0 else row.z0 - t / 2
-        upper_edge = dims.height if i == len(rows) - 1 else row.z1 + t / 2
+        # Under a table's overhanging top the highest front stops at the top's underside.
+        top_edge = dims.height if style.table is None else top
+        upper_edge = top_edge if i == len(rows) - 1 else row.z1 + t / 2
         row.front_z0, row.front_z1 = float(lower_edge + style.reveal), float(upper_edge - style.reveal)
         z += h + t
 
@@ -307,14 +375,19 @@ def _body_parts(rng: np.random.Generator, rows: list[_Row], dims: _Dims, style: 
     w2, d2, h = dims.width / 2, dims.depth / 2, dims.height
     inner_y = w2 - t
     back_x = d2 - t  # front face of the back panel
+    top_t = style.top_thickness
+    sides_z0 = 0.0 if style.table is None else style.plinth  # a table's case hangs above its legs
     parts = [
-        _box("frame_left", (-d2, w2 - t, 0), (d2, w2, h), c),
-        _box("frame_right", (-d2, -w2, 0), (d2, -w2 + t, h), c),
-        _box("frame_top", (-d2, -inner_y, h - t), (back_x, inner_y, h), c),
+        _box("frame_left", (-d2, w2 - t, sides_z0), (d2, w2, h - (top_t if style.table else 0)), c),
+        _box("frame_right", (-d2, -w2, sides_z0), (d2, -w2 + t, h - (top_t if style.table else 0)), c),
         _box("frame_bottom", (-d2, -inner_y, style.plinth), (back_x, inner_y, style.plinth + t), c),
-        _box("frame_back", (back_x, -inner_y, style.plinth), (d2, inner_y, h - t), c),
+        _box("frame_back", (back_x, -inner_y, style.plinth), (d2, inner_y, h - top_t), c),
     ]
-    if style.plinth > 0:
+    if style.table is None:
+        parts.insert(2, _box("frame_top", (-d2, -inner_y, h - t), (back_x, inner_y, h), c))
+    else:
+        parts += _table_top_and_legs(dims, style)
+    if style.plinth > 0 and style.table is None:
         recess = float(rng.uniform(0.02, 0.05))
         parts.append(_box("frame_plinth", (-d2 + recess, -inner_y, 0),
                           (-d2 + recess + t, inner_y, style.plinth), c))
@@ -441,7 +514,7 @@ def _door(rng: np.random.Generator, name: str, row: _Row, side: str, dims: _Dims
     axis = (0.0, 0.0, -1.0) if side == "left" else (0.0, 0.0, 1.0)
     origin = Pose((dims.front_x - style.gap, hinge_y, zc))
     joint = JointSpec(f"joint_{name}", "revolute", "body", name, origin=origin, axis=axis,
-                      lower=0.0, upper=float(rng.uniform(np.pi / 2, 2.1)))
+                      lower=0.0, upper=float(rng.uniform(*DOOR_RANGE_RAD)))
     return link, joint, handle_style
 
 
@@ -473,13 +546,14 @@ class _HandleSize:
 
 def _sample_handle_size(rng: np.random.Generator) -> _HandleSize:
     thickness = float(rng.uniform(0.01, 0.025))
+    standoff_range = LOW_STANDOFF_M if rng.random() < 0.5 else HIGH_STANDOFF_M
     return _HandleSize(
         thickness=thickness,
-        standoff=float(rng.uniform(0.025, 0.05)),
+        standoff=float(rng.uniform(*standoff_range)),
         post_radius=float(min(thickness / 2, rng.uniform(0.004, 0.007))),
         square_bar=bool(rng.random() < 0.3),
         lip_t=float(rng.uniform(0.01, 0.015)),
-        knob_radius=float(rng.uniform(0.012, 0.02)),
+        knob_radius=float(rng.uniform(0.008, 0.02)),
         knob_is_ball=bool(rng.random() < 0.6),
     )
 
@@ -540,7 +614,8 @@ def _door_handle(rng: np.random.Generator, front: _FrontRect, y_free: float, doo
                        (front.face_x + 0.001, yb, zc + length / 2), color)
             return choice, [lip]
         choice = "vertical_bar"
-    edge_offset = size.edge_margin + float(rng.uniform(0.0, 0.03))
+    # From right at the free edge (1.2 cm in) to 6 cm in.
+    edge_offset = float(rng.uniform(0.012, 0.06))
     if choice == "vertical_bar":
         length = _bar_length(rng, span_z, size)
         if length is not None:
