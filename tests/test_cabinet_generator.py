@@ -210,6 +210,8 @@ def test_handles_are_reachable_and_graspable(specs, model_id):
                 assert face_x - hi[0] >= 0.006 - 1e-9  # some room behind it, if only a fingertip's
             if part.name == "handle_bar":
                 assert 0.06 - 1e-9 <= np.max(hi - lo) <= 0.30 + 1e-9
+            if part.name == "handle_lip":
+                assert face_x - lo[0] >= 0.025 - 1e-9  # a lip to pinch, not a few mm of plate
 
 
 def test_layout_variety(specs):

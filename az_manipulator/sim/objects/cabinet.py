@@ -22,7 +22,7 @@ an overhanging top that stands on four legs, so the drawers sit high with the to
 their handles and nothing but legs below them.
 
 The ranges follow what real models have and earlier versions lacked (``scripts/object_stats.py``
-measured the gap): door ranges up to pi, handles that stand only a few millimetres off the front,
+measured the gap): door ranges up to pi, bars and knobs that stand only a few millimetres off the front,
 small knobs, door handles right at the free edge, low cabinets.
 """
 from __future__ import annotations
@@ -46,6 +46,10 @@ DOOR_RANGE_RAD = (np.pi / 2, np.pi)
 # Clear space behind a bar or knob: half the handles stand close to the front as most real ones
 # do (a finger's width or less), half leave a full finger's room.
 LOW_STANDOFF_M, HIGH_STANDOFF_M = (0.006, 0.02), (0.02, 0.05)
+# How far an edge pull's lip stands out. The real standoffs measured are bars'; lips standing out
+# 6-20 mm were tried and every door failure then was one (a pinch on a few mm of plate: see
+# docs/results), so lips keep the range they had until a policy can hook a door's edge.
+LIP_OUT_M = (0.025, 0.05)
 # Smallest useful interior height of a row, metres.
 MIN_ROW_HEIGHT = {"drawer": 0.075, "doors": 0.16, "open": 0.10}
 
@@ -539,6 +543,7 @@ class _HandleSize:
     post_radius: float
     square_bar: bool
     lip_t: float  # edge pull plate thickness
+    lip_out: float  # edge pull: how far the plate stands out of the front
     knob_radius: float
     knob_is_ball: bool
     edge_margin: float = 0.03  # bar end or knob to the front's edge
@@ -553,6 +558,7 @@ def _sample_handle_size(rng: np.random.Generator) -> _HandleSize:
         post_radius=float(min(thickness / 2, rng.uniform(0.004, 0.007))),
         square_bar=bool(rng.random() < 0.3),
         lip_t=float(rng.uniform(0.01, 0.015)),
+        lip_out=float(rng.uniform(*LIP_OUT_M)),
         knob_radius=float(rng.uniform(0.008, 0.02)),
         knob_is_ball=bool(rng.random() < 0.6),
     )
@@ -586,7 +592,7 @@ def _drawer_handle(rng: np.random.Generator, front: _FrontRect, style: _Style) -
         length = _bar_length(rng, front.y1 - front.y0, size)
         if length is not None and front.z1 - front.z0 > 0.05:
             top = front.z1 - 0.005
-            lip = _box("handle_lip", (front.face_x - size.standoff, yc - length / 2, top - size.lip_t),
+            lip = _box("handle_lip", (front.face_x - size.lip_out, yc - length / 2, top - size.lip_t),
                        (front.face_x + 0.001, yc + length / 2, top), color)
             return choice, [lip]
     return "knob", _knob_handle(front.face_x, (yc, zc), size, color)
@@ -610,7 +616,7 @@ def _door_handle(rng: np.random.Generator, front: _FrontRect, y_free: float, doo
         if length is not None:
             y_in = y_free + inward * float(rng.uniform(0.01, 0.02))
             ya, yb = sorted((y_in, y_in + inward * size.lip_t))
-            lip = _box("handle_lip", (front.face_x - size.standoff, ya, zc - length / 2),
+            lip = _box("handle_lip", (front.face_x - size.lip_out, ya, zc - length / 2),
                        (front.face_x + 0.001, yb, zc + length / 2), color)
             return choice, [lip]
         choice = "vertical_bar"
