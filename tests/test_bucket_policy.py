@@ -217,3 +217,40 @@ def test_bucket_is_lifted_in_the_simulator():
         assert bool(info["ball_in_bucket"])
     finally:
         env.close()
+
+
+def lying_bucket(bottom_x, y, radius, length, floor_z, step=0.006) -> np.ndarray:
+    """A bucket on its side: its wall a cylinder along +x from ``bottom_x`` resting on ``floor_z``,
+    and its closed bottom a disc; the camera sees it all (the hardest case for the test)."""
+    x, t = np.meshgrid(np.arange(bottom_x, bottom_x + length, step), np.arange(0, 2 * np.pi, step / radius))
+    wall_pts = np.column_stack([x.ravel(), y + radius * np.cos(t).ravel(), floor_z + radius + radius * np.sin(t).ravel()])
+    r, t = np.meshgrid(np.arange(0, radius, step), np.arange(0, 2 * np.pi, step / radius))
+    disc = np.column_stack([np.full(r.size, bottom_x), y + (r * np.cos(t)).ravel(), floor_z + radius + (r * np.sin(t)).ravel()])
+    return np.concatenate([wall_pts, disc])
+
+
+def test_a_bucket_on_its_side_at_the_standing_rims_height_is_not_upright():
+    """Lying on the platform (top 0.1 m), a 0.32 m wide bucket's top is at 0.42 m, within the
+    on-platform tolerance of its standing rim (0.30 m tall: 0.40 m): no ring, so not delivered;
+    the same bucket standing is a ring."""
+    p = MoveBucketConfig.load("default").perception
+    lying = bucket_view(lying_bucket(-0.15, 0.0, 0.16, 0.30, 0.1), p)
+    assert lying.seen and not lying.upright
+    c = np.array([0.0, 0.0])
+    standing = bucket_view(np.concatenate([ring(c, 0.15, 0.16, 0.40), wall(c, 0.16, 0.1, 0.40)]), p)
+    assert standing.seen and standing.upright and abs(standing.rim_z - 0.40) < 0.01
+
+
+def test_delivered_needs_the_bucket_upright_in_the_latest_views():
+    tracker = BucketTracker(0.5, 0.1)
+    seen = dict(centre_xy=np.zeros(2), rim_z=0.4)
+    for upright in (True, False, False):
+        tracker.update(BucketView(True, upright=upright, **seen), np.zeros(4))
+    assert tracker.upright_seen(3) and not tracker.upright_seen(2)
+
+
+def test_upright_check_without_the_ring_test_is_refused(tmp_path):
+    cfg = tmp_path / "no_ring.yaml"
+    cfg.write_text("base: default\nperception:\n  rim_min_sectors: 0\n")
+    with pytest.raises(ValueError, match="upright_views"):
+        MoveBucketConfig.load(str(cfg))

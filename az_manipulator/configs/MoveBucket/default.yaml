@@ -19,6 +19,8 @@ perception:
   clutter_above_m: 0.06
   rim_face_tol_m: 0.006
   rim_min_sectors: 6           # a rim is seen nearly all round; a handle over the bucket in 2-4 directions
+  upright_max_centre_share: 0.15  # an open top is hollow: a lying bucket's top strip puts 25-28 % there
+                               # (a folded handle lies along the rim: its arc is as wide as the rim)
 belief:
   smoothing: 0.5
   gate_m: 0.1
@@ -76,6 +78,7 @@ release:
 done:
   tolerance_m: 0.2
   on_platform_tol_m: 0.04
+  upright_views: 5            # ... and upright (a hollow ring) in one of the last 5 estimates
   max_attempts: 3
 budgets:
   see_steps: 10

@@ -11,6 +11,7 @@ belief:
 decision:
   hold: grasp_thin_rims       # thin rim -> grasp with both grippers, thick -> hug
 done:
+  upright_views: 0            # the seed checks height and place only
   max_attempts: 1             # the paper has no re-grasp branch
 control:
   yaw_kp: null                # the paper's gains (configs/control_default.yaml)

@@ -383,7 +383,8 @@ class BucketDelivered(_BucketFacts, EpisodeCondition):
         standing = ep.standing_height_m
         on_platform = standing is not None and \
             abs(self.bucket.rim_z - (PLATFORM_TOP_Z + standing)) <= d.on_platform_tol_m
-        return bool(on_platform and np.linalg.norm(self.bucket.centre - TARGET_XY) <= d.tolerance_m)
+        upright = d.upright_views == 0 or self.bucket.upright_seen(d.upright_views)
+        return bool(on_platform and upright and np.linalg.norm(self.bucket.centre - TARGET_XY) <= d.tolerance_m)
 
 
 class ThinRim(_BucketFacts, EpisodeCondition):

@@ -26,6 +26,9 @@ class BucketPerceptionParams:
     rim_face_tol_m: float  # points this close to the rim's top face (or on the wall below it) are rim
     rim_min_sectors: int  # the rim slice must cover this many of 12 directions round the bucket (a
     # ring, not a handle's grip standing over it); 0: the seed's highest full slice
+    upright_max_centre_share: float  # upright: the rim is a ring and at most this share of its band's
+    # points lie within half its radius of its centre (an open top is hollow; the top of a bucket
+    # on its side is a filled strip)
 
 
 @dataclass
@@ -119,6 +122,8 @@ class ReleaseParams:
 class DoneParams:
     tolerance_m: float  # delivered: bucket centre within this of the target (the task's is 0.3)
     on_platform_tol_m: float  # ... and its rim this close to where it stands on the platform
+    upright_views: int  # ... and seen upright in one of this many latest estimates (a bucket on its
+    # side can show its top at the standing rim's height; 0: not asked, the seed's)
     max_attempts: int
 
 
@@ -158,4 +163,9 @@ class MoveBucketConfig:
 
     @classmethod
     def load(cls, variant: str = "default") -> "MoveBucketConfig":
-        return load_policy_variant(cls, "MoveBucket", variant)
+        cfg = load_policy_variant(cls, "MoveBucket", variant)
+        if cfg.done.upright_views > 0 and cfg.perception.rim_min_sectors <= 0:
+            raise ValueError(f"MoveBucket variant {variant!r}: done.upright_views = {cfg.done.upright_views} needs "
+                             f"the ring test (perception.rim_min_sectors > 0, got {cfg.perception.rim_min_sectors}); "
+                             "set upright_views: 0 to check height and place only")
+        return cfg

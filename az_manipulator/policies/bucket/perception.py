@@ -45,6 +45,7 @@ class RimEstimate:
     thickness_m: float = float("nan")  # radial, outer minus inner edge
     graspable: bool = False  # thickness <= thin_rim_max_m: grasp; otherwise hug
     n_points: int = 0  # points in the rim slice
+    ring: bool = False  # the rim slice passed the ring test (asked for: min_sectors > 0)
 
 
 def bucket_points(obs: dict, p: BucketPerceptionParams | None = None) -> np.ndarray:
@@ -112,13 +113,13 @@ def estimate_rim(points, cfg: RimConfig | None = None, min_sectors: int = 0) -> 
     full = np.flatnonzero(counts >= need)
     if len(full) == 0:
         return RimEstimate(False)
-    pick = full[0]
+    pick, ring = full[0], False
     if min_sectors > 0:
         lo_xy, hi_xy = np.percentile(p[:, :2], [2, 98], axis=0)
         centre_xy, radius = (lo_xy + hi_xy) / 2, float(np.max(hi_xy - lo_xy)) / 2
         rings = [i for i in full if ring_sectors(p[(z > his[i] - cfg.slice_m) & (z <= his[i]), :2], centre_xy,
                                                  radius) >= min_sectors]
-        pick = rings[0] if rings else pick  # no ring at all: the seed's rule
+        pick, ring = (rings[0], True) if rings else (pick, False)  # no ring at all: the seed's rule
     rim_lo = his[pick] - cfg.slice_m
     window = p[(z > rim_lo - cfg.slice_m / 2) & (z <= rim_lo + 1.5 * cfg.slice_m)]
     height = _top_surface_height(window[:, 2], cfg)
@@ -140,7 +141,7 @@ def estimate_rim(points, cfg: RimConfig | None = None, min_sectors: int = 0) -> 
     # share of the width (percentiles resist stray wall and handle points; extremes would not).
     thickness = float((r_hi - r_lo) / ((hi_p - lo_p) / 100.0))
     return RimEstimate(True, float(height), np.array([centre[0], centre[1], height]), float((r_lo + r_hi) / 2),
-                       thickness, thickness <= cfg.thin_rim_max_m, int(len(upper)))
+                       thickness, thickness <= cfg.thin_rim_max_m, int(len(upper)), ring)
 
 
 def _top_surface_height(z: np.ndarray, cfg: RimConfig) -> float:
@@ -170,10 +171,12 @@ class BucketView:
     sector_angles: np.ndarray | None = None  # world yaw of each clutter sector's middle
     handle_clutter: np.ndarray | None = None  # points per sector
     n_points: int = 0
+    upright: bool = False  # the rim is a hollow ring (asked for: rim_min_sectors > 0)
 
 
 def bucket_view(points: np.ndarray, p: BucketPerceptionParams, rim_cfg: RimConfig | None = None) -> BucketView:
-    rim: RimEstimate = estimate_rim(points, rim_cfg or default_config().rim, p.rim_min_sectors)
+    rim_cfg = rim_cfg or default_config().rim
+    rim: RimEstimate = estimate_rim(points, rim_cfg, p.rim_min_sectors)
     if not rim.seen:
         return BucketView(False, n_points=len(points))
     c = rim.centre_m[:2]
@@ -183,7 +186,14 @@ def bucket_view(points: np.ndarray, p: BucketPerceptionParams, rim_cfg: RimConfi
     dz = points[:, 2] - rim.height_m
     angles, clutter = _handle_clutter(rel, r, dz, inner, outer, p)
     return BucketView(True, c.copy(), rim.height_m, inner, outer, rim.thickness_m, rim.graspable,
-                      _lip_bottom(r, dz, outer, rim.height_m, p), angles, clutter, len(points))
+                      _lip_bottom(r, dz, outer, rim.height_m, p), angles, clutter, len(points),
+                      rim.ring and _centre_share(r, dz, rim, rim_cfg) <= p.upright_max_centre_share)
+
+
+def _centre_share(r: np.ndarray, dz: np.ndarray, rim: RimEstimate, cfg: RimConfig) -> float:
+    """Share of the rim band's points within half the rim's radius of its centre."""
+    band = np.abs(dz) <= cfg.top_band_m
+    return float(np.mean(r[band] < 0.5 * rim.radius_m)) if np.any(band) else 1.0
 
 
 def _lip_bottom(r: np.ndarray, dz: np.ndarray, outer: float, rim_z: float, p: BucketPerceptionParams) -> float:

@@ -26,6 +26,7 @@ class BucketTracker:
         self._rel_z = float("nan")
         self.drop_m = 0.0  # held: how far the seen rim is below where the hands hold it
         self.graspable_votes: list[bool] = []
+        self.upright_history: list[bool] = []  # per seen estimate: did it stand upright
 
     @property
     def seen(self) -> bool:
@@ -42,6 +43,10 @@ class BucketTracker:
     def graspable(self) -> bool:
         """The majority verdict of the estimates seen so far (one glimpse can be wrong)."""
         return bool(self.graspable_votes) and 2 * sum(self.graspable_votes) > len(self.graspable_votes)
+
+    def upright_seen(self, last_n: int) -> bool:
+        """One of the last ``last_n`` estimates saw the bucket upright (one view can miss it)."""
+        return any(self.upright_history[-last_n:])
 
     def hold(self, q: np.ndarray, lift_z: float | None = None) -> None:
         """The hands hold the bucket from now on; ``lift_z``: the lift reference's height (default:
@@ -61,6 +66,8 @@ class BucketTracker:
 
     def update(self, view: BucketView, q: np.ndarray, lift_z: float | None = None) -> None:
         self.last = view if view.seen else None
+        if view.seen:
+            self.upright_history.append(view.upright)
         if self.held and self._rel_xy is not None:
             predicted = self._replace(self.view, to_world(q, self._rel_xy), self._rel_z + self._lift_z(q, lift_z))
             if view.seen:
