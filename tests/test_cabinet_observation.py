@@ -110,9 +110,18 @@ def test_every_object_builds_and_settles():
                     env.close()
 
 
+def _first_with_bars(kind: str, split: str):
+    """The first model whose every target has a bar handle (a small knob can show no pixel in the
+    tests' reduced camera)."""
+    for entry in splits.cabinet_models(kind, split):
+        spec = splits.generate(entry)
+        if all(spec.meta["handle_styles"][n].endswith("_bar") for n in spec.meta["target_links"]):
+            return entry, spec
+    raise LookupError(f"no {kind} {split} model with bar handles only")
+
+
 def test_partnet_folder_loads_like_the_generated_model(tmp_path):
-    entry = splits.cabinet_models("door", "test")[0]
-    spec = splits.generate(entry)
+    entry, spec = _first_with_bars("door", "test")
     export_partnet(spec, tmp_path / entry.model_id)
     env = gym.make("OpenCabinetDoor-v0", model_path=str(tmp_path / entry.model_id), camera_size=(200, 80))
     try:
