@@ -1,12 +1,14 @@
 """The door swing's pace and slip checks on a hand-built episode (no simulator): how fast a
-pinch turns a narrow or a wide door, and a pinch that slides out of the fingers."""
+pinch turns a narrow or a wide door, a pinch that slides out of the fingers, the arm-only start
+of the swing, the stall that is no limit while the IK fails, and fingers stuck on a front."""
 import numpy as np
 import pytest
 
 from az_manipulator.behavior import FeatureBoard
 from az_manipulator.policies.cabinet import opening as O
 from az_manipulator.policies.cabinet import perception as P
-from az_manipulator.policies.cabinet.behaviours import FINGER_WIDTH, Q, TCP
+from az_manipulator.planning.ik import IKResult
+from az_manipulator.policies.cabinet.behaviours import FINGER_WIDTH, IK_RESULT, Q, TCP, CloseGripper
 from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
 from az_manipulator.policies.cabinet.episode import EPISODE_KEY, CabinetEpisode
 from az_manipulator.policies.cabinet.opening_behaviours import FingerWatch, SwingDoorArc, pinch_pace
@@ -95,3 +97,79 @@ def test_paper_keeps_the_door_as_it_was_measured():
     d, m = door_cfg("paper").door, CabinetPolicyConfig.load(DOOR, "paper").motion
     assert (d.pinch_pace, d.finger_slip, d.push_out_m) == ("angular", False, 0.10)
     assert (m.cartesian_speed_m_s, m.cartesian_turn_rad_s) == (0.3, 1.5)
+
+
+def ik(success: bool) -> IKResult:
+    return IKResult(success, np.zeros(13), None if success else "infeasible", 0.001)
+
+
+def test_the_arm_alone_starts_the_swing_until_its_ik_fails_or_the_door_is_past_the_angle():
+    cfg = door_cfg()
+    board, swing = swing_on_board(cfg, 0.054)
+    asked = []
+    swing.reach_cmd = lambda *a, **kw: asked.append(kw["arm_only"])
+    del swing.command  # the real command, with reach_cmd recorded
+    swing.command()
+    board.set(IK_RESULT, ik(True))
+    swing.command()
+    board.set(IK_RESULT, ik(False))  # out of the arm's reach
+    swing.command()
+    board.set(IK_RESULT, ik(True))
+    swing.command()
+    assert asked == [True, True, False, False]
+    board2, late = swing_on_board(cfg, 0.054)
+    late.episode.progress = cfg.door.arc_arm_only_rad + 0.01
+    late.reach_cmd = lambda *a, **kw: asked.append(kw["arm_only"])
+    del late.command
+    late.command()
+    assert asked[-1] is False
+    assert door_cfg("paper").door.arc_arm_only_rad == 0.0
+
+
+@pytest.mark.parametrize("needs_reach", [True, False])
+def test_a_stall_while_the_ik_fails_is_no_limit(needs_reach):
+    board, swing = swing_on_board(door_cfg(limit_needs_reach=needs_reach), 0.054)
+    board.set(IK_RESULT, ik(True))
+    assert swing.leading()
+    board.set(IK_RESULT, ik(False))
+    assert swing.leading() is (not needs_reach)
+
+
+class FakeKinematics:
+    @staticmethod
+    def joint_mask(**_):
+        return np.ones(13, bool)
+
+
+def close_on_board(cfg):
+    board = FeatureBoard()
+    e = CabinetEpisode(cfg, "door")
+    X = np.eye(4)
+    X[:3, :3] = [[0, 0, 1], [0, 1, 0], [-1, 0, 0]]  # approach (TCP z) along +x, into the front
+    X[:3, 3] = [-0.3, 0.0, 0.46]
+    board.update(**{EPISODE_KEY: e, Q: np.zeros(13), TCP: X, FINGER_WIDTH: 0.078, "tcp_speed": 0.0})
+    robot = FakeRobot()
+    robot.kinematics = FakeKinematics()
+    close = CloseGripper("CloseGripper", board, robot, cfg)
+    close.initialise()
+    return board, close
+
+
+def test_fingers_stuck_on_the_front_back_the_hand_off_until_they_close():
+    cfg = door_cfg()
+    m = cfg.motion
+    board, close = close_on_board(cfg)
+    targets = []
+    for step in range(5):  # the fingers do not move
+        close.steps = step
+        cmd = close.command()
+        targets.append(cmd.gripper_targets[0].position[0] if cmd.gripper_targets else None)
+    assert targets[:2] == [None, None]  # closing where the grasp put the hand
+    assert targets[2:] == pytest.approx([-0.3 - k * m.unjam_step_m for k in (1, 2, 3)])  # backing off along the approach
+    close.steps = m.close_steps
+    close.still = True
+    assert not close.done()  # still stuck, and not yet backed off unjam_m
+    board.set(FINGER_WIDTH, 0.030)  # they close on the bar
+    assert close.done() and not close.command().gripper_targets  # done; the hand goes back to the grasp pose
+    cfg_paper = CabinetPolicyConfig.load(DOOR, "paper")
+    assert cfg_paper.motion.unjam_m == 0.0

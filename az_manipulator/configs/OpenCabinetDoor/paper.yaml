@@ -17,6 +17,7 @@ grasp:
 motion:
   grasp_arm_only: false       # the seed: whole-body IK throughout
   yaw_free: true              # ... yaw included
+  unjam_m: 0.0                # the seed closed where it stood
   cartesian_speed_m_s: 0.3    # going round the edge as measured before the real doors
   cartesian_turn_rad_s: 1.5
 tree:
@@ -29,3 +30,5 @@ door:
   finger_slip: false
   push_out_m: 0.10
   push: base                  # the seed: pry with the base, arm frozen
+  arc_arm_only_rad: 0.0       # (arc only; the seed swings with the base)
+  limit_needs_reach: false    # the seed's stall test

@@ -77,6 +77,8 @@ motion:
   yaw_free: false             # the yaw PID is slow and overshoots: keep the start heading (faces the cabinet +-9 deg)
   settled_speed_m_s: 0.05
   close_steps: 6
+  unjam_m: 0.008              # fingertips stuck on the front: back off up to 8 mm, 2 mm a step
+  unjam_step_m: 0.002         # (a real drawer's bar 6 mm off its front: the pull then held, 0.2 -> 1.0 open)
   release_steps: 4
   min_hold_width_m: 0.004     # the thinnest handle part is ~8 mm; an empty grip closes to 0
   backoff_m: 0.10

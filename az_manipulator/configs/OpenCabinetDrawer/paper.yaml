@@ -16,6 +16,7 @@ grasp:
 motion:
   grasp_arm_only: false       # the seed: whole-body IK throughout
   yaw_free: true              # ... yaw included
+  unjam_m: 0.0                # the seed closed where it stood
 tree:
   release_at_end: false       # keep holding once open
 drawer:

@@ -24,6 +24,8 @@ from az_manipulator.robot_geometry import ARM, BASE_AND_HEIGHT, BASE_XY, HEIGHT,
 SIDE = "right"  # the cabinet tasks' single arm
 IK_FAILURE_STREAK = 6  # a continuous motion whose IK fails this many steps running has failed
 FINGERS_STILL_M = 5e-4  # finger opening changing less than this a step: the fingers have stopped
+FINGERS_MOVED_M = 0.003  # closing fingers this much narrower than when the close began have moved
+UNJAM_AFTER_STEPS = 2  # the close command passes the 40 Hz filter in a step: by then they move
 BACK_OFF_STEPS = 25  # budget of backing off after letting go
 
 # Robot features the policy writes on the board every step (OpenCabinetPolicy.perceive).
@@ -435,11 +437,22 @@ class CloseGripper(CabinetMotion):
         self.q_hold: np.ndarray | None = None
         self.prev_width: float | None = None
         self.still = False  # the finger opening changed less than FINGERS_STILL_M since the last tick
+        self.width0_m = 0.0  # finger opening when the close began
+        self.X_WG0: np.ndarray | None = None  # the hand then
+        self.backed_m = 0.0  # how far the hand has backed off to free stuck fingertips
 
     def start(self) -> None:
         self.episode.mark_touched()
         self.q_hold = self.held_target()
         self.prev_width = None
+        self.width0_m, self.X_WG0, self.backed_m = self.read(FINGER_WIDTH), self.X_WG().copy(), 0.0
+
+    def jammed(self) -> bool:
+        """The fingers have not started closing although commanded to: their tips are stuck."""
+        return self.steps >= UNJAM_AFTER_STEPS and self.read(FINGER_WIDTH) > self.width0_m - FINGERS_MOVED_M
+
+    def unjamming(self) -> bool:
+        return self.jammed() and self.backed_m < self.cfg.motion.unjam_m
 
     def observe(self) -> None:
         width = self.read(FINGER_WIDTH)
@@ -449,7 +462,8 @@ class CloseGripper(CabinetMotion):
     def done(self) -> bool:
         # What they hold is judged on the final opening, not on one caught mid-stroke.
         m = self.cfg.motion
-        return self.steps >= m.close_steps and (self.still or self.steps >= m.close_steps + 3) and self.holding()
+        return (self.steps >= m.close_steps and (self.still or self.steps >= m.close_steps + 3) and self.holding()
+                and not self.unjamming())
 
     def failure(self) -> str | None:
         if self.steps >= self.cfg.motion.close_steps and not self.holding():
@@ -457,7 +471,12 @@ class CloseGripper(CabinetMotion):
         return None
 
     def command(self) -> MotionCommand:
-        return self.hold_cmd(self.q_hold, "close")
+        m = self.cfg.motion
+        if self.unjamming():  # back off along the approach, a step at a time, arm only
+            self.backed_m = min(self.backed_m + m.unjam_step_m, m.unjam_m)
+            X = self.X_WG0
+            return self.reach_cmd(X[:3, 3] - X[:3, 2] * self.backed_m, X[:3, :3], "close", arm_only=True)
+        return self.hold_cmd(self.q_hold, "close")  # moving, or never stuck: close where the grasp put them
 
 
 # ====================================================================== letting go

@@ -108,6 +108,10 @@ class MotionParams:
     yaw_free: bool  # the IK may turn the base (else it keeps its start heading)
     settled_speed_m_s: float  # the fingers close only once the TCP moves slower than this
     close_steps: int  # steps the fingers get to close
+    unjam_m: float  # fingers that have not started closing two steps after the command are stuck
+    # on the front (a real front is rarely flat round its handle): the hand backs off along its
+    # approach, unjam_step_m a step, at most this far, until they move (0: never, the seed's)
+    unjam_step_m: float
     release_steps: int  # steps the fingers get to open
     min_hold_width_m: float  # pinch: finger opening above this after closing = something is held
     backoff_m: float  # after releasing, the TCP retreats this far along -approach
@@ -156,6 +160,11 @@ class DoorParams:
     finger_slip: bool  # a pinch whose fingers closed past where they stopped has slipped (fail at
     # once, not when the hand is slip_m ahead: the door has stopped by then)
     arc_yaw_free: bool  # the IK may turn the base while the hand swings round (a 110 deg arc needs it)
+    arc_arm_only_rad: float  # arc: the arm alone swings the door up to this angle (the whole-body IK
+    # moved the base 10 cm sideways in the first 8 steps of a refrigerator's swing and pulled the
+    # pinch off its handle); after an arm-only IK failure, or beyond it, the whole body (0: always)
+    limit_needs_reach: bool  # arc swing and push: a stall is the door's limit only while the last IK
+    # solve reached the led target (a robot stuck at an unreachable target stalls the door too)
     base_speed_m_s: float  # swing/push base: drive speed
     diagonal_rad: float  # swing base: drive direction, this far from straight back (-x), away from the hinge
     pull_until_rad: float  # swing base: switch to prying beyond this angle

@@ -56,7 +56,12 @@ class OpeningMotion(CabinetMotion):
         """The target stopped although we keep leading it, and it is open enough to be at its limit."""
         p = self.progress()
         return (self.steps >= self.stall_steps + 2 and p is not None and p >= self.min_open
-                and self.episode.stalled(self.stall_steps, self.stall_eps) and not self.grip_lost())
+                and self.episode.stalled(self.stall_steps, self.stall_eps) and not self.grip_lost()
+                and self.leading())
+
+    def leading(self) -> bool:
+        """The robot still leads the target (a stall while it cannot is no limit)."""
+        return True
 
     def grip_lost(self) -> bool:
         """The target stopped because the hand lost it, not at a limit (a stall then is no limit)."""
@@ -289,10 +294,27 @@ class SwingDoor(OpeningMotion):
         return f"swing target unreachable at {self.episode.progress or 0.0:.2f} rad"
 
 
-class SwingDoorArc(SwingDoor):
+class _LedByIk:
+    """Arc motions: the IK leads the hand each step, so with ``door.limit_needs_reach`` a stall is
+    the door's limit only while the last solve reached its target."""
+
+    def leading(self) -> bool:
+        if not self.cfg.door.limit_needs_reach:
+            return True
+        result = self.read(IK_RESULT)
+        return result is None or bool(result.success)
+
+
+class SwingDoorArc(_LedByIk, SwingDoor):
     """The hand is led round the estimated hinge a little ahead of where the door is; each target
     is the hand's own position turned by a lead, so an error in the hinge estimate is not forced
-    onto the handle."""
+    onto the handle. Up to ``door.arc_arm_only_rad`` the arm alone moves (until an arm-only solve
+    fails)."""
+
+    def start(self) -> None:
+        super().start()
+        self.arm_only = self.cfg.door.arc_arm_only_rad > 0  # this swing still moves the arm alone
+        self.asked_arm_only = False  # the last command was an arm-only one
 
     def command(self) -> MotionCommand:
         h = self.episode.hinge
@@ -307,7 +329,12 @@ class SwingDoorArc(SwingDoor):
         lead = max(self.cmd_rad - theta, 0.5 * self.lead_rad if door < self.until_rad else 0.0)
         p_W = rotate_about_hinge(self.X_WG()[:3, 3], h, lead)
         R_WG = rot_z(h.open_sign * (theta + (0.0 if self.pinched else lead))) @ self.R_WG_closed
-        return self.reach_cmd(p_W, R_WG, "close", loose=2.0, yaw=self.cfg.door.arc_yaw_free)
+        result = self.read(IK_RESULT)
+        if self.asked_arm_only and result is not None and not result.success:
+            self.arm_only = False  # out of the arm's reach: the whole body from now on
+        self.asked_arm_only = self.arm_only and door < self.cfg.door.arc_arm_only_rad
+        return self.reach_cmd(p_W, R_WG, "close", loose=2.0, yaw=self.cfg.door.arc_yaw_free,
+                              arm_only=self.asked_arm_only)
 
 
 class SwingDoorByBase(SwingDoor):
@@ -404,7 +431,7 @@ class PushDoor(OpeningMotion):
         return f"push target unreachable at {self.episode.progress or 0.0:.2f} rad"
 
 
-class PushDoorArc(PushDoor):
+class PushDoorArc(_LedByIk, PushDoor):
     """The hand follows the contact point's arc a lead ahead of the door."""
 
     def command(self) -> MotionCommand:
