@@ -104,7 +104,7 @@ def ik(success: bool) -> IKResult:
 
 
 def test_the_arm_alone_starts_the_swing_until_its_ik_fails_or_the_door_is_past_the_angle():
-    cfg = door_cfg()
+    cfg = door_cfg(arc_arm_only_rad=0.2)  # off in default (see its config)
     board, swing = swing_on_board(cfg, 0.054)
     asked = []
     swing.reach_cmd = lambda *a, **kw: asked.append(kw["arm_only"])
@@ -124,6 +124,11 @@ def test_the_arm_alone_starts_the_swing_until_its_ik_fails_or_the_door_is_past_t
     late.command()
     assert asked[-1] is False
     assert door_cfg("paper").door.arc_arm_only_rad == 0.0
+    board3, off = swing_on_board(door_cfg(), 0.054)  # default: the whole body from the start
+    off.reach_cmd = lambda *a, **kw: asked.append(kw["arm_only"])
+    del off.command
+    off.command()
+    assert asked[-1] is False
 
 
 @pytest.mark.parametrize("needs_reach", [True, False])

@@ -109,7 +109,8 @@ door:
   pinch_speed_m_s: 0.18       # fridge door: ~0.8 rad/s; at 0.4 rad/s pi takes 7 s of the 10)
   finger_slip: true           # the pinch's fingers closed past the part: slipped, stop at once
   arc_yaw_free: true
-  arc_arm_only_rad: 0.2       # the arm alone starts the swing (the base's first jolt pulled pinches off)
+  arc_arm_only_rad: 0.0       # off: the arm alone to 0.2 rad took the refrigerator 11178 further (0.65 of
+                              # its range, not 0.17-0.53) but opened the microwave 7119 0/4 (4/4 without)
   limit_needs_reach: true     # a stall is the limit only while the IK reaches the led target
   base_speed_m_s: 0.25        # (swing or push: base only)
   diagonal_rad: 0.785         # (swing: base only)
