@@ -1,5 +1,6 @@
 """Each figure command writes a non-empty PNG."""
 import imageio.v2 as imageio
+import numpy as np
 import pytest
 
 from az_manipulator.reporting import figures
@@ -34,3 +35,20 @@ def test_render_trees_draws_each_task_policy(tmp_path):
     assert pngs == [f"tree_{t}_paper.png" for t in sorted(["MoveBucket", "OpenCabinetDoor", "OpenCabinetDrawer",
                                                              "PushChair"])]
     assert all((tmp_path / p).read_bytes()[:4] == b"\x89PNG" for p in pngs)
+
+
+def test_cabinet_gallery_draws_every_part_and_opens_the_targets(tmp_path):
+    from az_manipulator.reporting import cabinet_gallery as G
+    from az_manipulator.sim.objects import splits
+
+    entry = splits.cabinet_models("door", "test")[0]
+    spec = splits.generate(entry)
+    closed, half_open = G.part_faces(spec, {}), G.part_faces(spec, G.opened(spec))
+    assert len(closed) == 6 * sum(len(link.parts) for link in spec.links)
+    handles = sum(c == G.HANDLE_COLOR for _, c in closed)
+    assert handles == 6 * sum("handle" in p.name for link in spec.links for p in link.parts) > 0
+    moved = [not np.allclose(a, b) for (a, _), (b, _) in zip(closed, half_open)]
+    assert any(moved) and not all(moved)  # the targets swing, the body stays
+    out = G.gallery(tmp_path / "cab.png", "test", kinds=("drawer",), per_kind=2)
+    assert out.stat().st_size > 10_000
+    assert figures.main(["cabinets", "--split", "train", "--out", str(tmp_path / "train.png")]) == 0

@@ -8,6 +8,7 @@ episode. Each writes one PNG.
     az-manipulator render keyframes --env ENV [--level L] [--objects SOURCE [--model ID]] --out strip.png
                                                                     live episode key frames
     az-manipulator render trees --out DIR [--config default]        each task policy's behavior tree
+    az-manipulator render cabinets [--split test] --out cab.png    the generator's cabinets, targets opened
     az-manipulator render all --out DIR                             every fixture figure
 """
 from __future__ import annotations
@@ -256,7 +257,8 @@ def trees(out_dir: Path, config: str = "default") -> list[Path]:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="az-manipulator render", description=__doc__.splitlines()[0])
-    p.add_argument("figure", choices=[*FIXTURE_FIGURES, "keyframes", "trees", "all"])
+    p.add_argument("figure", choices=[*FIXTURE_FIGURES, "keyframes", "trees", "cabinets", "all"])
+    p.add_argument("--split", choices=("train", "test"), default="test", help="cabinets: the procedural split")
     p.add_argument("--fixture", type=Path, default=None, help="a recorded .npz (default: the first test fixture)")
     p.add_argument("--env", default=None, help="keyframes: the task id")
     p.add_argument("--level", type=int, default=0)
@@ -277,6 +279,9 @@ def main(argv=None) -> int:
         if args.figure == "all":
             for name, fn in FIXTURE_FIGURES.items():
                 print(fn(_fixture(None, TASK_OF_FIGURE[name]), args.out / f"{name}.png"))
+        elif args.figure == "cabinets":
+            from .cabinet_gallery import gallery
+            print(gallery(args.out, args.split))
         elif args.figure == "trees":
             for path in trees(args.out, args.config):
                 print(path)
