@@ -184,6 +184,32 @@ def test_same_level_same_episode():
         env.close()
 
 
+def _drive_into_cabinet(env, level: int, steps: int = 90) -> np.ndarray:
+    """Robot joints and opening over ``steps`` of driving forward, arm moving: the robot reaches
+    the cabinet (1.6-1.8 m away) and pushes on it."""
+    env.reset(seed=level)
+    u = env.unwrapped
+    action = np.zeros(13, np.float32)
+    action[0], action[3] = 1.0, -1.0  # base forward (robot frame), arm joint 1 turning
+    rows = []
+    for _ in range(steps):
+        env.step(action)
+        rows.append(np.r_[u.robot_qpos(), u.open_fraction()])
+    return np.array(rows)
+
+
+def test_a_level_replays_exactly_after_another_episode_of_its_model():
+    """PhysX remembers contacts in a reused scene: the same pushing, replayed after an episode
+    of the same model, once ended 1.2 cm apart. Every reset rebuilds the scene now."""
+    env = gym.make("OpenCabinetDrawer-v0", obs_mode="agent", split="test")
+    try:
+        first = _drive_into_cabinet(env, 3)
+        _drive_into_cabinet(env, 3)  # the same model played in between
+        assert np.array_equal(first, _drive_into_cabinet(env, 3))
+    finally:
+        env.close()
+
+
 def test_random_policy_never_succeeds():
     env = gym.make("OpenCabinetDrawer-v0", obs_mode="agent", split="test")
     try:

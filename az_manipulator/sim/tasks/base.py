@@ -161,9 +161,11 @@ class ChallengeEnv(BaseEnv):
         rule); ``reset()`` draws its level from ``np_random``, so ``reset(seed=s)`` followed by
         ``reset()`` repeats the same two levels every time.
 
-        The loaded scene is reused when the level keeps its model, unless the task sets
-        ``REBUILD_ON_RESET`` (its reset runs physics, whose outcome depends on the contacts
-        PhysX remembers) or the physics blew up; ``options["reconfigure"]=True`` forces a rebuild."""
+        The scene is rebuilt on every reset while ``REBUILD_ON_RESET`` (all tasks): PhysX
+        remembers contacts in a reused scene, so a level played after another episode of the
+        same model went differently (a real drawer opened alone, slipped after the level before
+        it). A rebuild costs 0.2-0.35 s. With it off the scene is reused when the level keeps
+        its model, unless the physics blew up; ``options["reconfigure"]=True`` forces a rebuild."""
         options = dict(options or {})
         if isinstance(seed, (list, tuple)):
             seed = seed[0]
@@ -238,9 +240,9 @@ class ChallengeEnv(BaseEnv):
         art.set_qf(np.zeros_like(q))
 
     # ------------------------------------------------------------------ stability
-    # A task whose reset steps the physics (MoveBucket settles its ball) must rebuild the scene
-    # on every reset to replay a level exactly: the settling depends on remembered contacts.
-    REBUILD_ON_RESET = False
+    # A level replays exactly only in a fresh scene: the contacts PhysX remembers from the last
+    # episode change the next one (and MoveBucket's reset settles its ball by stepping physics).
+    REBUILD_ON_RESET = True
     # Set by the stability check after a control step whose physics left a non-finite state:
     # the episode ends there (``info["sim_unstable"]``) and the last good observation is returned.
     _unstable_reason: str | None = None

@@ -166,7 +166,6 @@ class MoveBucketEnv(ChallengeEnv):
         self.ball = builder.build(name="ball")
 
     # ------------------------------------------------------------------ reset
-    REBUILD_ON_RESET = True  # _settle() steps the physics: a reused scene would settle differently
 
     def _task_initialize(self, plan: BucketPlan):
         art = only(self.bucket)
