@@ -11,7 +11,7 @@ import pytest
 from az_manipulator.sim.objects import splits
 from az_manipulator.sim.objects.cabinet import generate_cabinet
 from az_manipulator.sim.objects.export import export_partnet
-from az_manipulator.sim.objects.spec import Box, Cylinder, Pose, Sphere, quat_about
+from az_manipulator.sim.objects.spec import enclosing_half_extents as half_extents, link_poses
 
 TOL = 1e-3  # allowed interpenetration, metres
 ALL_ENTRIES = [e for kind in ("drawer", "door") for split in ("train", "test")
@@ -26,33 +26,6 @@ def specs():
 # --------------------------------------------------------------------------------------------
 # Geometry helpers
 # --------------------------------------------------------------------------------------------
-def link_poses(spec, q: dict[str, float] | None = None) -> dict[str, np.ndarray]:
-    """World 4x4 pose of every link with joint positions ``q`` (missing joints at 0)."""
-    q = q or {}
-    poses = {spec.links[0].name: np.eye(4)}
-    for link in spec.links[1:]:
-        j = spec.joint_of(link.name)
-        motion = np.eye(4)
-        value = q.get(j.name, 0.0)
-        if j.type == "prismatic":
-            motion[:3, 3] = np.asarray(j.axis) * value
-        elif j.type in ("revolute", "continuous"):
-            motion = Pose(q=quat_about(j.axis, value)).matrix()
-        poses[link.name] = poses[j.parent] @ j.origin.matrix() @ motion
-    return poses
-
-
-def half_extents(shape) -> np.ndarray:
-    """Half extents of a box that encloses the shape in its own frame."""
-    if isinstance(shape, Box):
-        return np.asarray(shape.half_size, float)
-    if isinstance(shape, Cylinder):
-        return np.array([shape.half_length, shape.radius, shape.radius])
-    if isinstance(shape, Sphere):
-        return np.full(3, shape.radius)
-    raise TypeError(type(shape).__name__)
-
-
 def oriented_box(part, link_pose: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(centre, rotation, half extents) of the part's enclosing box in the world."""
     m = link_pose @ part.pose.matrix()

@@ -14,39 +14,13 @@ import numpy as np  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 from ..sim.objects import splits  # noqa: E402
-from ..sim.objects.spec import ArticulationSpec, Box, Cylinder, Pose, Sphere, quat_about  # noqa: E402
+from ..sim.objects.spec import ArticulationSpec, enclosing_half_extents, link_poses  # noqa: E402
 
 OPEN_FRACTION = 0.6  # targets drawn this far open: a door's swing and a drawer's travel both show
 HANDLE_COLOR = (0.85, 0.1, 0.1, 1.0)
 # The 6 faces of a unit cube, as indices into its 8 corners (corner k has bits x, y, z).
 _FACES = ((0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5))
 _CORNERS = np.array([[(k >> 2) & 1, (k >> 1) & 1, k & 1] for k in range(8)], float) * 2 - 1
-
-
-def half_extents(shape) -> np.ndarray:
-    """Half extents, in the part's frame, of the box enclosing ``shape`` (cylinders lie along x)."""
-    if isinstance(shape, Box):
-        return np.asarray(shape.half_size, float)
-    if isinstance(shape, Cylinder):
-        return np.array([shape.half_length, shape.radius, shape.radius])
-    if isinstance(shape, Sphere):
-        return np.full(3, shape.radius)
-    raise TypeError(f"no enclosing box for a {type(shape).__name__}")
-
-
-def link_poses(spec: ArticulationSpec, q: dict[str, float]) -> dict[str, np.ndarray]:
-    """World 4x4 pose of every link with joint positions ``q`` (joints not named: 0)."""
-    poses = {spec.links[0].name: np.eye(4)}
-    for link in spec.links[1:]:
-        joint = spec.joint_of(link.name)
-        motion = np.eye(4)
-        value = q.get(joint.name, 0.0)
-        if joint.type == "prismatic":
-            motion[:3, 3] = np.asarray(joint.axis) * value
-        elif joint.type in ("revolute", "continuous"):
-            motion = Pose(q=quat_about(joint.axis, value)).matrix()
-        poses[link.name] = poses[joint.parent] @ joint.origin.matrix() @ motion
-    return poses
 
 
 def part_faces(spec: ArticulationSpec, q: dict[str, float]) -> list[tuple[np.ndarray, tuple]]:
@@ -56,7 +30,7 @@ def part_faces(spec: ArticulationSpec, q: dict[str, float]) -> list[tuple[np.nda
     for link in spec.links:
         for part in link.parts:
             m = poses[link.name] @ part.pose.matrix()
-            corners = (m[:3, :3] @ (_CORNERS * half_extents(part.shape)).T).T + m[:3, 3]
+            corners = (m[:3, :3] @ (_CORNERS * enclosing_half_extents(part.shape)).T).T + m[:3, 3]
             color = HANDLE_COLOR if "handle" in part.name else tuple(part.color)
             faces += [(corners[list(f)], color) for f in _FACES]
     return faces

@@ -159,3 +159,30 @@ class ArticulationSpec:
         roots = [n for n in names if n not in children]
         if roots != [names[0]]:
             raise ValueError(f"{self.name} must have exactly the first link as root, found roots {roots}")
+
+
+def enclosing_half_extents(shape) -> np.ndarray:
+    """Half extents, in the part's frame, of the box enclosing ``shape`` (cylinders lie along x)."""
+    if isinstance(shape, Box):
+        return np.asarray(shape.half_size, float)
+    if isinstance(shape, Cylinder):
+        return np.array([shape.half_length, shape.radius, shape.radius])
+    if isinstance(shape, Sphere):
+        return np.full(3, shape.radius)
+    raise TypeError(f"no enclosing box for a {type(shape).__name__}")
+
+
+def link_poses(spec: ArticulationSpec, q: dict[str, float] | None = None) -> dict[str, np.ndarray]:
+    """World 4x4 pose of every link with joint positions ``q`` by joint name (others at 0)."""
+    q = q or {}
+    poses = {spec.links[0].name: np.eye(4)}
+    for link in spec.links[1:]:
+        joint = spec.joint_of(link.name)
+        motion = np.eye(4)
+        value = q.get(joint.name, 0.0)
+        if joint.type == "prismatic":
+            motion[:3, 3] = np.asarray(joint.axis) * value
+        elif joint.type in ("revolute", "continuous"):
+            motion = Pose(q=quat_about(joint.axis, value)).matrix()
+        poses[link.name] = poses[joint.parent] @ joint.origin.matrix() @ motion
+    return poses
