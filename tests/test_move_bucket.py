@@ -176,7 +176,7 @@ def test_same_level_same_episode(env):
 
 
 def test_same_level_same_episode_without_reloading_the_model():
-    """Same model, no scene rebuild in between: the settle replays up to PhysX's float noise."""
+    """Same model played again after 40 random steps: the settle replays up to PhysX's float noise."""
     e = gym.make(ENV_ID, obs_mode="agent", model_id="bucket-train-003")
     try:
         u = e.unwrapped

@@ -380,10 +380,11 @@ def _body_parts(rng: np.random.Generator, rows: list[_Row], dims: _Dims, style: 
     inner_y = w2 - t
     back_x = d2 - t  # front face of the back panel
     top_t = style.top_thickness
-    sides_z0 = 0.0 if style.table is None else style.plinth  # a table's case hangs above its legs
+    # A table's case hangs above its legs and under its top; a cabinet's sides run floor to top.
+    sides_z0, sides_z1 = (0.0, h) if style.table is None else (style.plinth, h - top_t)
     parts = [
-        _box("frame_left", (-d2, w2 - t, sides_z0), (d2, w2, h - (top_t if style.table else 0)), c),
-        _box("frame_right", (-d2, -w2, sides_z0), (d2, -w2 + t, h - (top_t if style.table else 0)), c),
+        _box("frame_left", (-d2, w2 - t, sides_z0), (d2, w2, sides_z1), c),
+        _box("frame_right", (-d2, -w2, sides_z0), (d2, -w2 + t, sides_z1), c),
         _box("frame_bottom", (-d2, -inner_y, style.plinth), (back_x, inner_y, style.plinth + t), c),
         _box("frame_back", (back_x, -inner_y, style.plinth), (d2, inner_y, h - top_t), c),
     ]
