@@ -24,11 +24,13 @@ def door_cfg(variant="default", **door):
     return cfg
 
 
-@pytest.mark.parametrize("radius,expected", [(0.22, 0.8), (0.30, 0.6), (0.55, 0.4), (0.70, 0.4)])
-def test_a_pinch_turns_a_narrow_door_faster_never_a_wide_one_slower(radius, expected):
-    d = door_cfg(pinch_pace="handle", pinch_speed_m_s=0.18).door
+@pytest.mark.parametrize("radius,expected", [(0.22, 0.8), (0.30, 0.6), (0.55, 0.4), (0.70, 0.455), (0.77, 0.5005),
+                                             (1.5, 0.8)])
+def test_a_pinch_turns_narrow_and_wide_doors_faster_never_slower(radius, expected):
+    d = door_cfg(pinch_pace="handle", pinch_speed_m_s=0.18, pinch_wide_rate_per_m=0.65).door
     rate, lead = pinch_pace(d, radius)
-    assert rate == pytest.approx(expected)  # 0.18 m/s at the handle, within [0.4, 0.8] rad/s
+    # 0.18 m/s at the handle or 0.65 rad/s per metre of radius, within [0.4, 0.8] rad/s
+    assert rate == pytest.approx(expected)
     assert lead / rate == pytest.approx(d.pinch_lead_rad / d.pinch_speed_rad_s)  # the same lead in time
 
 

@@ -20,6 +20,8 @@ look:                         # a handle too small to see from the start pose (1
   distance_m: 1.0             # base this far from the link (the start is 1.6-1.8 m from the cabinet)
   reached_m: 0.05
   settle_steps: 6             # merge this many steps there before going on
+  head_start: true            # drive that way from the first step while the handle merges (the
+                              # pre-grasp goes there anyway: ~8 steps sooner at the handle)
 grasp:
   sampler: axis_aligned    # antipodal opened 4/12 real dev door episodes at levels 0-3 (axis_aligned: 10/12)
   antipodal:                 # the antipodal sampler's parameters (read with sampler: antipodal only)
@@ -56,7 +58,9 @@ grasp:
                              # only friction: the finger drives squeeze ~6 N on a 12 mm bar)
   hook_behind_m: 0.015       # hook: pads (TCP -9 mm .. +9.5 mm) start 6 mm behind the part (its depth is seen short)
   depth_m: 0.002              # pinch only: TCP (the pads' middle) this far behind the part's middle
-  face_clearance_m: 0.012     # fingertips reach ~9.5 mm past the TCP: keep them off the front
+  face_clearance_m: 0.016     # fingertips reach ~9.5 mm past the TCP, the grasp's tolerance 4 mm: keep
+                              # them off the front (at 12 mm they dragged on it and the fingers
+                              # stopped 25 mm short of a 10 mm bar)
   pregrasp_m: 0.10
   along_step_m: 0.025
   along_fraction: 0.6
@@ -107,6 +111,8 @@ door:
   pinch_lead_rad: 0.04
   pinch_pace: handle          # or faster, as fast as moves its handle at pinch_speed_m_s (a 25 cm
   pinch_speed_m_s: 0.18       # fridge door: ~0.8 rad/s; at 0.4 rad/s pi takes 7 s of the 10)
+  pinch_wide_rate_per_m: 0.65 # and at least 0.65 x its radius: a 77 cm door 0.5 rad/s (its lip pinch held
+                              # that at damping 17.8, slipped at 0.6; at 0.4 it ends at 0.8 of pi)
   finger_slip: true           # the pinch's fingers closed past the part: slipped, stop at once
   arc_yaw_free: true
   arc_arm_only_rad: 0.0       # off: the arm alone to 0.2 rad took the refrigerator 11178 further (0.65 of

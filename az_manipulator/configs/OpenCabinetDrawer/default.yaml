@@ -19,6 +19,8 @@ look:                         # a handle too small to see from the start pose (1
   distance_m: 1.0             # base this far from the link (the start is 1.6-1.8 m from the cabinet)
   reached_m: 0.05
   settle_steps: 6             # merge this many steps there before going on
+  head_start: true            # drive that way from the first step while the handle merges (the
+                              # pre-grasp goes there anyway: ~8 steps sooner at the handle)
 grasp:
   sampler: axis_aligned      # antipodal (grasp_sampler.py) measured worse on the real dev drawers:
                              # 2/12 on 19179, 20555, 22301 at levels 0-3 (axis_aligned: 10/12); docs/results/README.md
@@ -56,7 +58,9 @@ grasp:
                              # only friction: the finger drives squeeze ~6 N on a 12 mm bar)
   hook_behind_m: 0.015       # hook: pads (TCP -9 mm .. +9.5 mm) start 6 mm behind the part (its depth is seen short)
   depth_m: 0.002              # pinch only: TCP (the pads' middle) this far behind the part's middle
-  face_clearance_m: 0.012     # fingertips reach ~9.5 mm past the TCP: keep them off the front
+  face_clearance_m: 0.016     # fingertips reach ~9.5 mm past the TCP, the grasp's tolerance 4 mm: keep
+                              # them off the front (at 12 mm they dragged on it and the fingers
+                              # stopped 25 mm short of a 10 mm bar)
   pregrasp_m: 0.10
   along_step_m: 0.025
   along_fraction: 0.6

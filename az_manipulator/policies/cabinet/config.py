@@ -33,6 +33,8 @@ class LookParams:
     distance_m: float  # the base stops this far (horizontally) from the target link's centroid
     reached_m: float  # the base counts as there within this
     settle_steps: int  # then merge this many more steps before the handle counts as found
+    head_start: bool  # approach: drive towards that viewpoint from the first step while the
+    # handle merges (the pre-grasp drives that way anyway; a door to pi needs the swing's time)
 
 
 @dataclass
@@ -157,6 +159,9 @@ class DoorParams:
     # handle: or faster, as fast as moves its handle at pinch_speed_m_s (a narrow door: a 25 cm
     # refrigerator door turns ~0.7 rad/s), never faster than pull_speed_rad_s
     pinch_speed_m_s: float  # handle: the handle's speed along its arc (the lead: the same in time)
+    pinch_wide_rate_per_m: float  # handle: and at least this x the radius (rad/s per m): the
+    # joint damping's pull on the handle falls as 1/radius, so a wide door's pinch holds a faster
+    # turn, and a door to pi needs it (0: off)
     finger_slip: bool  # a pinch whose fingers closed past where they stopped has slipped (fail at
     # once, not when the hand is slip_m ahead: the door has stopped by then)
     arc_yaw_free: bool  # the IK may turn the base while the hand swings round (a 110 deg arc needs it)

@@ -195,13 +195,16 @@ def _radius(p_W: np.ndarray, hinge: Hinge) -> float:
 def pinch_pace(d: DoorParams, radius_m: float) -> tuple[float, float]:
     """(angle rate, lead) of a swing held by a pinch, the hand ``radius_m`` from the hinge.
 
-    ``angular``: ``pinch_speed_rad_s``. ``handle``: the faster of that and the rate that moves the
+    ``angular``: ``pinch_speed_rad_s``. ``handle``: the fastest of that, the rate that moves the
     handle at ``pinch_speed_m_s`` (at 0.4 rad/s a 25 cm door's handle crawls at 9 cm/s, a 70 cm
-    door's runs at 26 cm/s: a narrow door may turn faster), at most ``pull_speed_rad_s``; the lead
-    stays the same in time."""
+    door's runs at 26 cm/s: a narrow door may turn faster) and ``pinch_wide_rate_per_m`` x the
+    radius (the damping torque a turn costs pulls a wide door's handle less: a 77 cm door to pi
+    needs more than 0.4 rad/s in the time left), at most ``pull_speed_rad_s``; the lead stays the
+    same in time."""
     if d.pinch_pace == "angular":
         return d.pinch_speed_rad_s, d.pinch_lead_rad
-    rate = min(max(d.pinch_speed_rad_s, d.pinch_speed_m_s / max(radius_m, 1e-3)), d.pull_speed_rad_s)
+    r = max(radius_m, 1e-3)
+    rate = min(max(d.pinch_speed_rad_s, d.pinch_speed_m_s / r, d.pinch_wide_rate_per_m * r), d.pull_speed_rad_s)
     return rate, d.pinch_lead_rad * rate / d.pinch_speed_rad_s
 
 
