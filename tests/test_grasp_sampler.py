@@ -42,12 +42,8 @@ def _grasps(handle, rng, grasp=GRASP):
 
 
 def _check_depth(est, g):
-    """Behind the part's seen front, the fingertips kept off the face; a part too flush for the
-    clearance is closed on at its front (the sampler's front is the seen points' 5th percentile
-    near the grasp line, the estimate's over the whole part: they differ by a fraction of a mm)."""
-    seen = 5e-4
-    upper = max(est.face_x_m - CAB.grasp.face_clearance_m, est.front_x_m)
-    assert est.front_x_m - seen <= g.position[0] <= upper + seen
+    """Behind the part's seen front, the fingertips kept off the face."""
+    assert est.front_x_m - 1e-9 <= g.position[0] <= est.face_x_m - CAB.grasp.face_clearance_m + 1e-9
 
 
 @pytest.mark.parametrize("axis, across", [([0, 1, 0], [0, 0, 1]), ([0, 0, 1], [0, 1, 0]),

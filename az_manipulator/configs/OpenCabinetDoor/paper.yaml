@@ -9,7 +9,6 @@ look:
   head_start: false           # the seed looked from where it stood
   search: hold                # the seed waits where it stands
 grasp:
-  face_clearance_m: 0.012     # as measured before the real objects
   sampler: axis_aligned     # the seed's grasps (centres along the handle, closing across it)
   clearance:
     check: false             # the seed never tests whether the hand fits

@@ -58,9 +58,10 @@ grasp:
                              # only friction: the finger drives squeeze ~6 N on a 12 mm bar)
   hook_behind_m: 0.015       # hook: pads (TCP -9 mm .. +9.5 mm) start 6 mm behind the part (its depth is seen short)
   depth_m: 0.002              # pinch only: TCP (the pads' middle) this far behind the part's middle
-  face_clearance_m: 0.016     # fingertips reach ~9.5 mm past the TCP, the grasp's tolerance 4 mm: keep
-                              # them off the front (at 12 mm they dragged on it and the fingers
-                              # stopped 25 mm short of a 10 mm bar)
+  face_clearance_m: 0.012     # fingertips reach ~9.5 mm past the TCP: keep them off the front (deep, the
+                              # fingers close past a round bar's middle and hold it: at 16 mm the door
+                              # test-006's 17 mm bar opened 3/8, 8/8 at 12; at 12 the tips drag on a
+                              # front 13 mm behind a bar, but that door slipped 11/11 at 16 too)
   pregrasp_m: 0.10
   along_step_m: 0.025
   along_fraction: 0.6
