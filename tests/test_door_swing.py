@@ -142,6 +142,25 @@ def test_a_stall_while_the_ik_fails_is_no_limit(needs_reach):
     assert swing.leading() is (not needs_reach)
 
 
+@pytest.mark.parametrize("needs_grip", [True, False])
+def test_a_stall_while_the_hand_runs_on_beyond_the_door_is_no_limit(needs_grip):
+    """The door stopped past min_open_rad: its limit while the hand stays with it; with the hand
+    halfway to a slip ahead of it (the handle going out of the grip), not (unless turned off)."""
+    cfg = door_cfg(limit_needs_grip=needs_grip)
+    board, swing = swing_on_board(cfg, 0.054)
+    d, e = cfg.door, swing.episode
+    board.set(IK_RESULT, ik(True))
+    stopped = d.min_open_rad + 0.1
+    e.progress = stopped
+    e.stalled = lambda steps, eps: True  # no growth over the stall window
+    swing.steps = d.stall_steps + 2
+    swing.hand_angle = lambda: stopped + 0.2 * d.slip_m / e.hinge.width_m  # the hand with the door
+    assert swing.limit_reached()
+    swing.hand_angle = lambda: stopped + 0.6 * d.slip_m / e.hinge.width_m  # running on beyond it
+    assert swing.limit_reached() is (not needs_grip)
+    assert door_cfg("paper").door.limit_needs_grip is False and door_cfg().door.limit_needs_grip is True
+
+
 class FakeKinematics:
     @staticmethod
     def joint_mask(**_):

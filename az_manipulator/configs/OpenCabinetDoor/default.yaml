@@ -119,6 +119,8 @@ door:
   arc_arm_only_rad: 0.0       # off: the arm alone to 0.2 rad took the refrigerator 11178 further (0.65 of
                               # its range, not 0.17-0.53) but opened the microwave 7119 0/4 (4/4 without)
   limit_needs_reach: true     # a stall is the limit only while the IK reaches the led target
+  limit_needs_grip: true      # ... and while the hand is not running on ahead of the door (a pinch
+                              # twisting out at 0.7 of the range read as the limit: HoldStill, not open)
   base_speed_m_s: 0.25        # (swing or push: base only)
   diagonal_rad: 0.785         # (swing: base only)
   pull_until_rad: 0.6         # (swing: base only)

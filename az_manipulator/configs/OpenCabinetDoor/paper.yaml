@@ -29,6 +29,7 @@ door:
   max_pull_steps: 80
   pinch_pace: angular         # as default was before the real doors (the base swing reads neither)
   finger_slip: false
+  limit_needs_grip: false     # the seed took any stall past its angle for the limit
   push_out_m: 0.10
   push: base                  # the seed: pry with the base, arm frozen
   arc_arm_only_rad: 0.0       # (arc only; the seed swings with the base)

@@ -165,6 +165,8 @@ class DoorParams:
     finger_slip: bool  # a pinch whose fingers closed past where they stopped has slipped (fail at
     # once, not when the hand is slip_m ahead: the door has stopped by then)
     arc_yaw_free: bool  # the IK may turn the base while the hand swings round (a 110 deg arc needs it)
+    limit_needs_grip: bool  # a stall is the door's limit only while the hand is not slip_m / 2 ahead
+    # of the door (running on beyond it: the grip is going, the door stopped because it was let go)
     arc_arm_only_rad: float  # arc: the arm alone swings the door up to this angle (the whole-body IK
     # moved the base 10 cm sideways in the first 8 steps of a refrigerator's swing and pulled the
     # pinch off its handle); after an arm-only IK failure, or beyond it, the whole body (0: always)

@@ -274,10 +274,22 @@ class SwingDoor(OpeningMotion):
         p = self.progress()
         return p is not None and p >= self.until_rad
 
+    def ahead_m(self) -> float:
+        """How far (arc length at the door's width) the hand has gone round beyond the door."""
+        e = self.episode
+        hand = self.hand_angle()
+        return (hand - (e.progress if e.progress is not None else hand)) * e.hinge.width_m
+
+    def grip_lost(self) -> bool:
+        """With ``door.limit_needs_grip``: the hand runs on, halfway to a slip, beyond a door that
+        stopped: the handle is sliding out of its grip, the door is not at its limit (a pinched
+        bar twisted out of the fingers at 0.7 of its range, and the tree took that for open)."""
+        return self.cfg.door.limit_needs_grip and self.ahead_m() > self.cfg.door.slip_m / 2
+
     def slipped(self) -> str | None:
         e = self.episode
         hand = self.hand_angle()
-        ahead = (hand - (e.progress if e.progress is not None else hand)) * e.hinge.width_m
+        ahead = self.ahead_m()
         if not self.holding() or ahead > self.cfg.door.slip_m:
             return f"handle slipped at {e.progress or 0.0:.2f} rad (hand {hand:.2f} rad)"
         # Fingers closing further alone do not tell a slip from a squeeze (a firm pinch on a
