@@ -19,8 +19,8 @@ look:                         # a handle too small to see from the start pose (1
   distance_m: 1.0             # base this far from the link (the start is 1.6-1.8 m from the cabinet)
   reached_m: 0.05
   settle_steps: 6             # merge this many steps there before going on
-  head_start: true            # drive that way from the first step while the handle merges (the
-                              # pre-grasp goes there anyway: ~8 steps sooner at the handle)
+  head_start: false           # a drawer has time to spare; with the head start the real dev drawers
+                              # opened 25/28 (27/28 without): the base ends elsewhere for the pull
 grasp:
   sampler: axis_aligned      # antipodal (grasp_sampler.py) measured worse on the real dev drawers:
                              # 2/12 on 19179, 20555, 22301 at levels 0-3 (axis_aligned: 10/12); docs/results/README.md
