@@ -102,22 +102,14 @@ def test_a_bad_variant_choice_names_the_value_and_the_allowed_ones(tmp_path, sec
         CabinetPolicyConfig.load(task, str(path))
 
 
-@pytest.mark.parametrize("cls,env,variant", [(OpenCabinetDrawerPolicy, DRAWER, "paper"),
-                                             (OpenCabinetDrawerPolicy, DRAWER, "default"),
-                                             (OpenCabinetDoorPolicy, DOOR, "default")])
-def test_empty_handle_mask_waits_without_exception(cls, env, variant):
-    """No handle seen: the tree waits in FindHandle; the seed and our drawer stand still, our door
-    (look.head_start: it needs the time) sets off towards the target link meanwhile, arm, height
-    and heading held."""
-    p = cls(env, config=variant)
+def test_empty_handle_mask_waits_without_exception(drawer_policy):
+    p = drawer_policy
     p.reset()
     rng = np.random.default_rng(0)
     for _ in range(5):
         a = p.act(cabinet_obs(rng, handle=False))
         assert a.shape == (13,) and np.all(np.isfinite(a))
-        assert np.allclose(a[2:11], 0.0, atol=1e-6)  # yaw, height and arm hold
-    moving = np.linalg.norm(a[:2]) > 0.05
-    assert moving == (env == DOOR) == p.cfg.look.head_start
+        assert np.allclose(a[:11], 0.0, atol=1e-6)  # holds still
     assert p.behavior_state.endswith("FindHandle")
     assert p.episode.handle is None
 

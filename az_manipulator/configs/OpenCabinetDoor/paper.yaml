@@ -6,7 +6,6 @@ variant: paper
 handle:
   cluster_cell_m: null        # the seed took the handle mask as one handle
 look:
-  head_start: false           # the seed looked from where it stood
   search: hold                # the seed waits where it stands
 grasp:
   sampler: axis_aligned     # the seed's grasps (centres along the handle, closing across it)

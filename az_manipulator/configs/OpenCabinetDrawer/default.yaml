@@ -19,8 +19,6 @@ look:                         # a handle too small to see from the start pose (1
   distance_m: 1.0             # base this far from the link (the start is 1.6-1.8 m from the cabinet)
   reached_m: 0.05
   settle_steps: 6             # merge this many steps there before going on
-  head_start: false           # a drawer has time to spare; with the head start the real dev drawers
-                              # opened 25/28 (27/28 without): the base ends elsewhere for the pull
 grasp:
   sampler: axis_aligned      # antipodal (grasp_sampler.py) measured worse on the real dev drawers:
                              # 2/12 on 19179, 20555, 22301 at levels 0-3 (axis_aligned: 10/12); docs/results/README.md
@@ -58,10 +56,9 @@ grasp:
                              # only friction: the finger drives squeeze ~6 N on a 12 mm bar)
   hook_behind_m: 0.015       # hook: pads (TCP -9 mm .. +9.5 mm) start 6 mm behind the part (its depth is seen short)
   depth_m: 0.002              # pinch only: TCP (the pads' middle) this far behind the part's middle
-  face_clearance_m: 0.012     # fingertips reach ~9.5 mm past the TCP: keep them off the front (deep, the
-                              # fingers close past a round bar's middle and hold it: at 16 mm the door
-                              # test-006's 17 mm bar opened 3/8, 8/8 at 12; at 12 the tips drag on a
-                              # front 13 mm behind a bar, but that door slipped 11/11 at 16 too)
+  face_clearance_m: 0.012     # fingertips reach ~9.5 mm past the TCP: keep them off the front. As deep as
+                              # that: the fingers close past a round bar's middle and hold it (at 16 mm a
+                              # door's pinched 17 mm bar opened 3/8 of its levels, 8/8 at 12 mm)
   pregrasp_m: 0.10
   along_step_m: 0.025
   along_fraction: 0.6

@@ -218,9 +218,7 @@ class LookCloser(FindHandle):
     1.7 m away covers 1-3 pixels: enough to count as "in view", too few for its extent or a
     grasp), the base drives straight towards the target link's centroid until it is
     ``look.distance_m`` from it, arm and yaw held, and merges ``look.settle_steps`` more steps
-    there. Points are merged in the world frame, so what was seen on the way counts too. With
-    ``look.head_start`` the base sets off towards that viewpoint at the first step; a handle seen
-    well enough by the end of the merge ends the look wherever the base then is."""
+    there. Points are merged in the world frame, so what was seen on the way counts too."""
 
     def __init__(self, name: str, board, robot, cfg, budget_steps: int):
         super().__init__(name, board, robot, cfg, budget_steps)
@@ -234,9 +232,6 @@ class LookCloser(FindHandle):
 
     def observe(self) -> None:
         look, e = self.cfg.look, self.episode
-        if look.head_start and self.steps == 0 and len(e.face_points.points):
-            # On the way while the handle merges: the pre-grasp drives this way anyway.
-            self.p_W_goal = self._viewpoint(e.face_points.points[:, :2].mean(axis=0))
         if not self.decided and self.steps >= look.wait_steps:
             self.decided = True
             link = e.face_points.points

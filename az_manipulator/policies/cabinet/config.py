@@ -33,8 +33,6 @@ class LookParams:
     distance_m: float  # the base stops this far (horizontally) from the target link's centroid
     reached_m: float  # the base counts as there within this
     settle_steps: int  # then merge this many more steps before the handle counts as found
-    head_start: bool  # approach: drive towards that viewpoint from the first step while the
-    # handle merges (the pre-grasp drives that way anyway; a door to pi needs the swing's time)
 
 
 @dataclass
