@@ -58,7 +58,7 @@ grasp:
   depth_m: 0.002              # pinch only: TCP (the pads' middle) this far behind the part's middle
   face_clearance_m: 0.012     # fingertips reach ~9.5 mm past the TCP: keep them off the front. As deep as
                               # that: the fingers close past a round bar's middle and hold it (at 16 mm a
-                              # door's pinched 17 mm bar opened 3/8 of its levels, 8/8 at 12 mm)
+                              # door's pinched 17 mm bar opened 5/10 of its levels, 9/10 at 12 mm)
   pregrasp_m: 0.10
   along_step_m: 0.025
   along_fraction: 0.6
