@@ -175,7 +175,7 @@ def test_same_level_same_episode(env):
         assert np.allclose(x, y, atol=1e-6)
 
 
-def test_same_level_same_episode_without_reloading_the_model():
+def test_same_level_same_episode_after_random_steps_on_its_model():
     """Same model played again after 40 random steps: the settle replays up to PhysX's float noise."""
     e = gym.make(ENV_ID, obs_mode="agent", model_id="bucket-train-003")
     try:

@@ -182,7 +182,7 @@ def test_levels_pick_models_of_the_split_and_a_fixed_model_sticks():
     try:
         _, info = e.reset(seed=5)
         assert info["model_id"] == "chair-train-007"
-        assert {e.unwrapped._plan_level(level).load_key for level in range(20)} == {"chair-train-007"}
+        assert {e.unwrapped._plan_level(level).entry.model_id for level in range(20)} == {"chair-train-007"}
     finally:
         e.close()
 

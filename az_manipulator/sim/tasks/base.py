@@ -44,7 +44,6 @@ class LevelPlan:
     """What a level decides, drawn before the scene is touched (each task extends it with its
     object's placement and joint dynamics)."""
     entry: object  # the model: a procedural split entry or a RealModel
-    load_key: object  # levels with equal keys can share a loaded scene
     robot_xy: np.ndarray  # base start position, world frame (m)
     robot_yaw: float  # base start heading, world frame (rad)
 
@@ -68,7 +67,6 @@ class ChallengeEnv(BaseEnv):
         self.robot_visual = robot_visual
         self.level: int | None = None
         self._plan: LevelPlan | None = None
-        self._loaded_key = None
         self._hold = 0
         self._flags: dict[str, bool] = {}
         if render is None:  # point clouds need the renderer, and so does a render_mode's camera
@@ -161,11 +159,10 @@ class ChallengeEnv(BaseEnv):
         rule); ``reset()`` draws its level from ``np_random``, so ``reset(seed=s)`` followed by
         ``reset()`` repeats the same two levels every time.
 
-        The scene is rebuilt on every reset while ``REBUILD_ON_RESET`` (all tasks): PhysX
-        remembers contacts in a reused scene, so a level played after another episode of the
-        same model went differently (a real drawer opened alone, slipped after the level before
-        it). A rebuild costs 0.2-0.35 s. With it off the scene is reused when the level keeps
-        its model, unless the physics blew up; ``options["reconfigure"]=True`` forces a rebuild."""
+        Every reset rebuilds the scene: PhysX remembers contacts in a reused scene, so a level
+        played after another episode of the same model went differently (a real drawer opened
+        alone, slipped after the level before it), and MoveBucket's reset settles its ball by
+        stepping physics. A rebuild costs 0.2-0.35 s."""
         options = dict(options or {})
         if isinstance(seed, (list, tuple)):
             seed = seed[0]
@@ -183,14 +180,12 @@ class ChallengeEnv(BaseEnv):
             if not self._constructing or model_id is not None or self.fixed_model_id is not None:
                 raise
             plan = self._first_servable_plan(level)
-        if plan.load_key != self._loaded_key or self._unstable_reason is not None or self.REBUILD_ON_RESET:
-            options["reconfigure"] = True
-        if options.get("reconfigure"):
-            self._load_poses = None
+        options["reconfigure"] = True  # a fresh scene: see above
+        self._load_poses = None
         self.level, self._plan = level, plan
         self._unstable_reason = None
         self._last_obs_good = None
-        self._probes = None  # the scene may be rebuilt
+        self._probes = None  # the scene is rebuilt
         return super().reset(seed=level, options=options)
 
     # ------------------------------------------------------------------ scene
@@ -214,7 +209,6 @@ class ChallengeEnv(BaseEnv):
         for link in self.agent.robot.get_links():
             link.set_collision_group_bit(group=2, bit_idx=ROBOT_GROUND_BIT, bit=1)
         self._task_load(self._plan)
-        self._loaded_key = self._plan.load_key
         self.robot_ids = SegmentationIds(entity_ids=link_entity_ids(self.agent.robot.get_links()))
 
     def _initialize_episode(self, env_idx, options):
@@ -240,9 +234,6 @@ class ChallengeEnv(BaseEnv):
         art.set_qf(np.zeros_like(q))
 
     # ------------------------------------------------------------------ stability
-    # A level replays exactly only in a fresh scene: the contacts PhysX remembers from the last
-    # episode change the next one (and MoveBucket's reset settles its ball by stepping physics).
-    REBUILD_ON_RESET = True
     # Set by the stability check after a control step whose physics left a non-finite state:
     # the episode ends there (``info["sim_unstable"]``) and the last good observation is returned.
     _unstable_reason: str | None = None
@@ -267,9 +258,9 @@ class ChallengeEnv(BaseEnv):
         return self._probes
 
     def _restore_load_poses(self) -> None:
-        """Every articulation's root back where the scene was built (set on the first episode
-        too, so that every episode starts alike): a fixed-root cabinet otherwise drifts by
-        0.1 um per episode and a reused scene would not replay a level."""
+        """Every articulation's root set where the scene was built, velocities zeroed. In the
+        fresh scene of every reset this only re-sets the load poses (PhysX rounds a set pose by
+        up to 0.3 um, the same every time), so episodes start as they were recorded."""
         if self._load_poses is None:
             self._load_poses = {name: art.get_root_pose() for name, art in self._articulations()}
         for name, art in self._articulations():
@@ -478,12 +469,7 @@ def check_model_args(split, model_id, models, what: str, source: str | None = No
 
 
 def plan_model(rng, models, model_id):
-    """(model entry, load key) of a level: the level picks the model unless one is fixed.
-    A real model's load key is its URDF and scale; a procedural one's its id."""
+    """The model entry of a level: the level picks the model unless one is fixed."""
     if model_id is not None:
-        entry = next(m for m in models if m.model_id == model_id)
-    else:
-        entry = models[int(rng.integers(len(models)))]
-    if isinstance(entry, RealModel):
-        return entry, ("real", str(entry.urdf), entry.scale)
-    return entry, entry.model_id
+        return next(m for m in models if m.model_id == model_id)
+    return models[int(rng.integers(len(models)))]

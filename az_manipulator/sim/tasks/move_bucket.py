@@ -96,7 +96,7 @@ class MoveBucketEnv(ChallengeEnv):
 
     # ------------------------------------------------------------------ levels
     def _task_plan(self, rng, model_id) -> BucketPlan:
-        entry, load_key = plan_model(rng, self.models, model_id)
+        entry = plan_model(rng, self.models, model_id)
         d = rng.uniform(*BUCKET_TARGET_DIST)
         theta = rng.uniform(-np.pi, np.pi)  # direction target -> bucket
         bucket_xy = d * np.array([np.cos(theta), np.sin(theta)])
@@ -105,7 +105,7 @@ class MoveBucketEnv(ChallengeEnv):
         phi = theta + rng.uniform(-ROBOT_ANGLE_NOISE, ROBOT_ANGLE_NOISE)  # beyond the bucket, away from the target
         robot_xy = bucket_xy + r * np.array([np.cos(phi), np.sin(phi)])
         robot_yaw = phi - np.pi + rng.uniform(-ROBOT_YAW_NOISE, ROBOT_YAW_NOISE)  # facing the bucket
-        return BucketPlan(entry=entry, load_key=load_key, robot_xy=robot_xy, robot_yaw=wrap_angle(robot_yaw),
+        return BucketPlan(entry=entry, robot_xy=robot_xy, robot_yaw=wrap_angle(robot_yaw),
                           bucket_xy=bucket_xy, bucket_yaw=float(bucket_yaw), bucket_to_target_theta=float(theta))
 
     # ------------------------------------------------------------------ scene

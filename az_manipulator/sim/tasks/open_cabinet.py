@@ -68,7 +68,7 @@ class OpenCabinetEnv(ChallengeEnv):
 
     # ------------------------------------------------------------------ levels
     def _task_plan(self, rng, model_id) -> CabinetPlan:
-        entry, load_key = plan_model(rng, self.models, model_id)
+        entry = plan_model(rng, self.models, model_id)
         # A real model without a target fails here, before the scene is touched.
         real_targets = self._real_targets(entry) if isinstance(entry, RealModel) else None
         target_u = float(rng.random())  # resolved into a link index once the model's targets are known
@@ -78,7 +78,7 @@ class OpenCabinetEnv(ChallengeEnv):
         yaw = t - np.pi + rng.uniform(-C.CABINET_ROBOT_YAW_NOISE, C.CABINET_ROBOT_YAW_NOISE)
         friction = rng.uniform(*C.CABINET_JOINT_FRICTION, size=JOINT_DRAWS)
         damping = rng.uniform(*C.CABINET_JOINT_DAMPING, size=JOINT_DRAWS)
-        return CabinetPlan(entry=entry, load_key=load_key, robot_xy=xy, robot_yaw=float(yaw), real_targets=real_targets,
+        return CabinetPlan(entry=entry, robot_xy=xy, robot_yaw=float(yaw), real_targets=real_targets,
                            target_u=target_u, joint_friction=friction, joint_damping=damping)
 
     # ------------------------------------------------------------------ scene

@@ -97,7 +97,7 @@ class PushChairEnv(ChallengeEnv):
 
     # ------------------------------------------------------------------ levels
     def _task_plan(self, rng, model_id) -> ChairPlan:
-        entry, load_key = plan_model(rng, self.models, model_id)
+        entry = plan_model(rng, self.models, model_id)
         d = rng.uniform(*CHAIR_TARGET_DIST)
         theta = rng.uniform(-np.pi, np.pi)  # direction target -> chair
         chair_xy = d * np.array([np.cos(theta), np.sin(theta)])
@@ -111,7 +111,7 @@ class PushChairEnv(ChallengeEnv):
         seat_damping = float(rng.uniform(*SEAT_JOINT_DAMPING))
         joint_friction = rng.uniform(*OTHER_JOINT_FRICTION, size=MAX_OTHER_JOINTS)
         joint_damping = rng.uniform(*OTHER_JOINT_DAMPING, size=MAX_OTHER_JOINTS)
-        return ChairPlan(entry=entry, load_key=load_key, robot_xy=robot_xy, robot_yaw=wrap_angle(robot_yaw),
+        return ChairPlan(entry=entry, robot_xy=robot_xy, robot_yaw=wrap_angle(robot_yaw),
                          chair_xy=chair_xy, chair_front_yaw=wrap_angle(front_yaw), seat_friction=seat_friction,
                          seat_damping=seat_damping, joint_friction=joint_friction, joint_damping=joint_damping)
 
