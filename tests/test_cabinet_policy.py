@@ -102,8 +102,13 @@ def test_a_bad_variant_choice_names_the_value_and_the_allowed_ones(tmp_path, sec
         CabinetPolicyConfig.load(task, str(path))
 
 
-def test_empty_handle_mask_waits_without_exception(drawer_policy):
-    p = drawer_policy
+@pytest.mark.parametrize("cls,env,variant", [(OpenCabinetDrawerPolicy, DRAWER, "paper"),
+                                             (OpenCabinetDrawerPolicy, DRAWER, "default"),
+                                             (OpenCabinetDoorPolicy, DOOR, "paper"),
+                                             (OpenCabinetDoorPolicy, DOOR, "default")])
+def test_empty_handle_mask_waits_without_exception(cls, env, variant):
+    """No handle seen: the tree waits in FindHandle, the robot still (drawer and door, either variant)."""
+    p = cls(env, config=variant)
     p.reset()
     rng = np.random.default_rng(0)
     for _ in range(5):
