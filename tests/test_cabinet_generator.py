@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from az_manipulator.sim.objects import splits
+from az_manipulator.sim.objects import cabinet
 from az_manipulator.sim.objects.cabinet import generate_cabinet
 from az_manipulator.sim.objects.export import export_partnet
 from az_manipulator.sim.objects.spec import enclosing_half_extents as half_extents, link_poses
@@ -119,9 +120,14 @@ def test_joints(specs, model_id):
             assert j.type == "prismatic" and j.axis == (-1.0, 0.0, 0.0)
             depth = max(world_aabb(p, np.eye(4))[1][0] for p in link.parts)
             assert 0.6 * depth - 1e-6 <= j.upper <= 0.9 * depth + 1e-6
-        else:
+        elif spec.meta["hinge_sides"][link.name] in ("left", "right"):
             assert j.type == "revolute" and j.axis in ((0.0, 0.0, 1.0), (0.0, 0.0, -1.0))
             assert np.pi / 2 <= j.upper <= np.pi
+        else:  # hinged at its bottom (turns about -y) or top (+y) edge
+            bottom = spec.meta["hinge_sides"][link.name] == "bottom"
+            assert j.type == "revolute" and j.axis == ((0.0, -1.0, 0.0) if bottom else (0.0, 1.0, 0.0))
+            lo, hi = cabinet.FLAP_RANGE_RAD["bottom" if bottom else "top"]
+            assert lo <= j.upper <= hi
 
 
 @pytest.mark.parametrize("model_id", [e.model_id for e in ALL_ENTRIES])
@@ -190,8 +196,12 @@ def test_handles_are_reachable_and_graspable(specs, model_id):
 def test_layout_variety(specs):
     styles = {s for _, spec in specs.values() for s in spec.meta["handle_styles"].values()}
     assert styles == {"horizontal_bar", "vertical_bar", "knob", "edge_pull"}
-    sides = {s for _, spec in specs.values() for s in spec.meta["hinge_sides"].values()}
-    assert sides == {"left", "right"}
+    sides = [s for _, spec in specs.values() for s in spec.meta["hinge_sides"].values()]
+    assert set(sides) == {"left", "right", "bottom", "top"}
+    flaps = [s for s in sides if s in ("bottom", "top")]
+    assert 0.04 <= len(flaps) / len(sides) <= 0.3, sides  # single doors that can turn so: a few
+    assert all(not spec.meta["hinge_sides"] or e.kind == "door" or
+               set(spec.meta["hinge_sides"].values()) <= {"left", "right"} for e, spec in specs.values())
     layouts = [spec.meta["layout"] for e, spec in specs.values() if e.kind == "drawer"]
     assert 0.1 <= layouts.count("table") / len(layouts) <= 0.45, layouts
     ranges = [spec.joint_of(n).upper for e, spec in specs.values() if e.kind == "door"
@@ -302,3 +312,46 @@ def test_tables_stand_on_legs_under_an_overhanging_top(specs, model_id):
         lo, hi = world_aabb(front, poses[name])
         assert hi[2] <= top_lo[2] + 1e-9  # under the top
     assert top_lo[0] < min(lo[0] for lo, _ in legs)  # the top reaches past the case's front
+
+
+FLAP_DOORS = [(e.model_id, name) for e in ALL_ENTRIES if e.kind == "door"
+              for name, side in splits.generate(e).meta["hinge_sides"].items() if side in ("bottom", "top")]
+
+
+@pytest.mark.parametrize("model_id,name", FLAP_DOORS)
+def test_flap_doors_have_their_handle_mid_free_edge_and_stay_off_the_floor(specs, model_id, name):
+    """A door hinged at its bottom or top edge: the handle sits in the middle of the opposite
+    edge (what tells a policy where the hinge is), and no part of it dips below the floor."""
+    _, spec = specs[model_id]
+    link = next(lk for lk in spec.links if lk.name == name)
+    j = spec.joint_of(name)
+    panel = next(p for p in link.parts if p.name == "door_panel")
+    for fraction in (0.0, 0.25, 0.5, 0.75, 1.0):
+        poses = link_poses(spec, {j.name: fraction * j.upper})
+        assert min(world_aabb(p, poses[name])[0][2] for p in link.parts) >= -1e-9
+    poses = link_poses(spec)
+    lo, hi = world_aabb(panel, poses[name])
+    handle = np.concatenate([world_aabb(p, poses[name]) for p in handle_parts(link)])
+    centre = (handle.min(0) + handle.max(0)) / 2
+    half_w, half_h = (hi[1] - lo[1]) / 2, (hi[2] - lo[2]) / 2
+    across = abs(centre[1] - (lo[1] + hi[1]) / 2) / half_w
+    up = (centre[2] - (lo[2] + hi[2]) / 2) / half_h
+    assert across <= 0.1 + 1e-9  # within 5 % of the width of its middle
+    assert (up >= 0.6) if spec.meta["hinge_sides"][name] == "bottom" else (up <= -0.6)
+
+
+def test_flap_stream_leaves_every_other_part_as_it_was(monkeypatch):
+    """Hinging a single door at its bottom or top draws from a stream of its own: with no flaps,
+    each cabinet's other links come out part for part the same."""
+    with_flaps = {e.model_id: splits.generate(e) for e in splits.cabinet_models("door", "test")}
+    monkeypatch.setattr(cabinet, "FLAP_PROBABILITY", {"bottom": 0.0, "top": 0.0})
+    changed = 0
+    for e in splits.cabinet_models("door", "test"):
+        flat, spec = splits.generate(e), with_flaps[e.model_id]
+        flaps = {n for n, side in spec.meta["hinge_sides"].items() if side in ("bottom", "top")}
+        changed += bool(flaps)
+        assert [lk.name for lk in flat.links] == [lk.name for lk in spec.links]
+        for a, b in zip(flat.links, spec.links):
+            if a.name not in flaps:
+                assert a == b, a.name
+    assert changed >= 1

@@ -89,9 +89,11 @@ class GripperTarget:
 
     ``rotation``: desired TCP orientation (3x3, columns = TCP axes in the world), or None for
     position only. ``axis_only``: constrain only the approach axis (TCP +z) to ``rotation[:, 2]``,
-    leaving the roll about it free. Tolerances: ``pos_tol`` in metres (Euclidean),
-    ``rot_tol`` in radians (rotation angle, or the axis angle when ``axis_only``); None means
-    the config default.
+    leaving the roll about it free. ``free_about``: a TCP-frame unit axis (say (1, 0, 0), along a
+    bar held across the fingers) the hand may turn about: only that axis is constrained (to
+    ``rotation @ free_about``), the rest of ``rotation`` is a cost. Tolerances: ``pos_tol`` in
+    metres (Euclidean), ``rot_tol`` in radians (rotation angle, or the axis angle when
+    ``axis_only`` or ``free_about``); None means the config default.
     """
     side: str
     position: np.ndarray
@@ -99,6 +101,7 @@ class GripperTarget:
     pos_tol: float | None = None
     rot_tol: float | None = None
     axis_only: bool = False
+    free_about: np.ndarray | None = None
 
     def __post_init__(self):
         if np.shape(self.position) != (3,):
@@ -107,6 +110,10 @@ class GripperTarget:
             raise ValueError(f"GripperTarget.rotation must be 3x3, got {np.shape(self.rotation)}")
         if self.axis_only and self.rotation is None:
             raise ValueError("GripperTarget.axis_only needs rotation (its column 2 is the approach axis)")
+        if self.free_about is not None and (self.rotation is None or self.axis_only
+                                            or not np.isclose(np.linalg.norm(self.free_about), 1.0)):
+            raise ValueError(f"GripperTarget.free_about needs a rotation, no axis_only and a unit axis, "
+                             f"got {self.free_about!r}")
 
     @staticmethod
     def approach(side: str, position, axis, pos_tol=None, rot_tol=None) -> "GripperTarget":
@@ -279,11 +286,12 @@ class RobotKinematics:
                 violations.append(f"position error {err['pos_m']:.3f} m > tol {pos_tol} m on {t.side}")
             if t.rotation is not None:
                 R = np.asarray(t.rotation, float)
-                if t.axis_only:
-                    err["axis_rad"] = vector_angle(X[:3, :3] @ APPROACH_AXIS, R[:, 2])
+                if t.axis_only or t.free_about is not None:
+                    k = APPROACH_AXIS if t.axis_only else np.asarray(t.free_about, float)
+                    err["axis_rad"] = vector_angle(X[:3, :3] @ k, R @ k)
                     if err["axis_rad"] > rot_tol:
-                        violations.append(f"approach-axis error {err['axis_rad']:.3f} rad > tol {rot_tol} rad "
-                                          f"on {t.side}")
+                        violations.append(f"{'approach-' if t.axis_only else 'free '}axis error "
+                                          f"{err['axis_rad']:.3f} rad > tol {rot_tol} rad on {t.side}")
                 else:
                     err["rot_rad"] = rotation_angle(R, X[:3, :3])
                     if err["rot_rad"] > rot_tol:
@@ -331,6 +339,10 @@ class RobotKinematics:
         R = np.asarray(t.rotation, float)
         if t.axis_only:
             ik.AddAngleBetweenVectorsConstraint(world, R[:, 2], frame, APPROACH_AXIS, 0.0, rot_tol * margin)
+        elif t.free_about is not None:  # that axis held, the turn about it only a cost
+            k = np.asarray(t.free_about, float)
+            ik.AddAngleBetweenVectorsConstraint(world, R @ k, frame, k, 0.0, rot_tol * margin)
+            ik.AddOrientationCost(world, RotationMatrix(R), frame, RotationMatrix(), cost.rotation)
         else:
             ik.AddOrientationConstraint(world, RotationMatrix(R), frame, RotationMatrix(), rot_tol * margin)
             ik.AddOrientationCost(world, RotationMatrix(R), frame, RotationMatrix(), cost.rotation)

@@ -97,11 +97,17 @@ tree:
 door:
   swing: arc                  # the hand follows an arc about the hinge, whole-body IK
   panel_thickness_m: 0.02     # hinge line this far behind the door's front face (panels: 15-25 mm)
+  hinges: any                 # side, bottom (an oven, a drop-front) or top (a flap-up) edge
+  hinge_centred_max: 0.5      # a handle in the middle half of the panel's width ...
+  hinge_edge_min: 0.6         # ... and in its top or bottom fifth: hinged at the opposite (horizontal) edge;
+                              # side doors keep their handle near the free side (our generator: within
+                              # 6 cm of it, its height in the middle 40 %)
   goal_rad: 2.83              # 90 % of pi, the widest a hinge opens (real fridges: 0 to pi): a narrower
                               # door is open when it stops at its limit beyond min_open_rad, never before
   min_open_rad: 1.45          # a door that stops beyond this is at its limit (the narrowest: pi/2)
   stall_steps: 5
   stall_rad: 0.02
+  max_step_rad: 0.35          # 7 rad/s: no door turns so fast; a flap seen edge-on read 0.69 -> 2.34 -> 0.83
   slip_m: 0.06                # hand 6 cm farther round than the door: the handle is lost
   pull_speed_rad_s: 0.8       # commanded angle rate (arc) ...
   lead_rad: 0.10              # ... never more than this ahead of the hand

@@ -23,6 +23,7 @@ motion:
 tree:
   release_at_end: false       # keep holding once open
 door:
+  hinges: vertical            # the seed's doors all turned about a side edge
   goal_rad: 1.95              # as the seed-faithful tree was measured (default: 0.9 pi)
   swing: base                 # the seed: the base drives diagonally, the arm is frozen, then pries
   max_pull_steps: 80

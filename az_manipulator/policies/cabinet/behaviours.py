@@ -122,13 +122,15 @@ class CabinetMotion(CabinetBehaviour, MotionBehaviour):
 
     # ------------------------------------------------------------------ targets and commands
     def target(self, p_W, R_WG, axis_only: bool = False, loose: float = 1.0,
-               pos_tol: float | None = None) -> GripperTarget:
-        """IK target with the config's tolerances times ``loose`` (``pos_tol`` overrides the position's)."""
+               pos_tol: float | None = None, free_about: np.ndarray | None = None) -> GripperTarget:
+        """IK target with the config's tolerances times ``loose`` (``pos_tol`` overrides the
+        position's); ``free_about``: a TCP axis the hand may turn about (see GripperTarget)."""
         m = self.cfg.motion
         p_tol = m.pos_tol_m * loose if pos_tol is None else pos_tol
         if axis_only:
             return GripperTarget.approach(SIDE, p_W, R_WG[:, 2], p_tol, m.rot_tol_rad * loose)
-        return GripperTarget(SIDE, np.asarray(p_W, float), np.asarray(R_WG, float), p_tol, m.rot_tol_rad * loose)
+        return GripperTarget(SIDE, np.asarray(p_W, float), np.asarray(R_WG, float), p_tol, m.rot_tol_rad * loose,
+                             free_about=free_about)
 
     def movable(self, arm_only: bool = False, yaw: bool | None = None) -> np.ndarray:
         """Joints the IK may move. ``arm_only``: base and height stay put (they are sluggish and
@@ -139,9 +141,11 @@ class CabinetMotion(CabinetBehaviour, MotionBehaviour):
         return self.robot.kinematics.joint_mask(base=not arm_only, yaw=yaw and not arm_only, height=not arm_only)
 
     def reach_cmd(self, p_W, R_WG, fingers: str = "open", axis_only: bool = False, loose: float = 1.0,
-                  arm_only: bool = False, yaw: bool | None = None) -> MotionCommand:
+                  arm_only: bool = False, yaw: bool | None = None,
+                  free_about: np.ndarray | None = None) -> MotionCommand:
         options = {"movable": self.movable(arm_only, yaw)}
-        return MotionCommand(self.name, (self.target(p_W, R_WG, axis_only, loose),), None, {SIDE: fingers}, options)
+        return MotionCommand(self.name, (self.target(p_W, R_WG, axis_only, loose, free_about=free_about),), None,
+                             {SIDE: fingers}, options)
 
     def hold_cmd(self, q: np.ndarray, fingers: str) -> MotionCommand:
         return MotionCommand(self.name, (), np.asarray(q, float), {SIDE: fingers})

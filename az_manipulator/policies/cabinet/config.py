@@ -142,10 +142,17 @@ class DoorParams:
     swing: Literal["base", "arc"]  # base: drive the base diagonally, arm frozen, then let go and pry
     # (the seed's tree); arc: the gripper is led round the hinge until open
     panel_thickness_m: float  # hinge line = this far behind the door's front face
+    hinges: Literal["vertical", "any"]  # vertical: hinged at a side edge (the seed's assumption); any:
+    # also at the bottom or the top edge, read from where the handle sits on the panel
+    hinge_centred_max: float  # any: the handle's offset from the panel's middle across its width,
+    # as a fraction of the half-width, below this ...
+    hinge_edge_min: float  # ... and its offset up or down above this: a horizontal hinge, at the far edge
     goal_rad: float  # open to at least this angle (the largest range is 2.1 rad; success needs 90 %)
     min_open_rad: float  # a stalled door counts as at its limit only beyond this angle
     stall_steps: int
     stall_rad: float
+    max_step_rad: float  # a door angle read this much off the last one in one step is a misreading
+    # (a flap's panel seen edge-on): skipped
     slip_m: float  # the hand went this much farther round (arc length) than the door: lost it
     # grasp-and-open phase
     pull_speed_rad_s: float  # arc: commanded angle rate; swing base: unused

@@ -15,7 +15,6 @@ from typing import Literal
 import numpy as np
 
 from az_manipulator.perception.cloud import largest_cluster
-from az_manipulator.planar import rot_z
 from az_manipulator.policies.cabinet import opening as O
 from az_manipulator.policies.cabinet import perception as P
 from az_manipulator.policies.cabinet.clearance import rank_by_clearance
@@ -118,7 +117,8 @@ class CabinetEpisode:
         if self.kind == "door" and self.hinge is None:
             d = self.cfg.door
             pts = self.face_points.points
-            self.hinge = O.estimate_hinge(pts, self.handle.centroid, self.handle.face_x_m, d.panel_thickness_m)
+            rule = O.HingeRule(d.hinges == "any", d.hinge_centred_max, d.hinge_edge_min)
+            self.hinge = O.estimate_hinge(pts, self.handle.centroid, self.handle.face_x_m, d.panel_thickness_m, rule)
             if self.hinge is not None:
                 self.handle_z = float(self.handle.centroid[2])
                 self.closed_direction = O.panel_direction(pts, self.hinge, self._min_radius())
@@ -133,6 +133,9 @@ class CabinetEpisode:
             value = None if x is None else self.closed_ref - x
         elif self.kind == "door" and self.hinge is not None and self.closed_direction is not None:
             value = O.door_angle(link_pts, self.hinge, self.closed_direction, self._min_radius())
+            if value is not None and self.progress is not None and \
+                    abs(value - self.progress) > self.cfg.door.max_step_rad:
+                value = None  # a misreading: keep the last angle
         if value is not None:
             self.progress = value
         if self.progress is not None:
@@ -176,9 +179,9 @@ class CabinetEpisode:
                                  lambda approach, closing: P.grasp_rotation(approach, closing, None))
 
     def _rotate_grasp(self, g: P.GraspCandidate, angle: float) -> P.GraspCandidate:
-        Rz = rot_z(self.hinge.open_sign * angle)
-        return P.GraspCandidate(O.rotate_about_hinge(g.position, self.hinge, angle), Rz @ g.closing_axis,
-                                Rz @ g.approach_axis, g.score, g.label)
+        R = O.hinge_rotation(self.hinge, angle)
+        return P.GraspCandidate(O.rotate_about_hinge(g.position, self.hinge, angle), R @ g.closing_axis,
+                                R @ g.approach_axis, g.score, g.label)
 
     # ------------------------------------------------------------------ questions (no side effects)
     def references_ready(self) -> bool:

@@ -27,22 +27,72 @@ def front_x(link_pts: np.ndarray) -> float | None:
 
 @dataclass(frozen=True)
 class Hinge:
-    """A door's vertical hinge line, as seen on the closed door."""
+    """A door's hinge line, as seen on the closed door: vertical (``axis="z"``, at a side edge:
+    through ``x_m, y_m``) or horizontal (``axis="y"``, at the bottom or top edge: through
+    ``x_m, z_m``, along the cabinet's width)."""
     x_m: float
     y_m: float
-    open_sign: float  # the door turns about world +z by open_sign * angle (left hinge, +y: -1)
+    open_sign: float  # the door turns about world +axis by open_sign * angle (left hinge, +y: -1;
+    # bottom hinge: -1, its top comes towards -x; top hinge: +1)
     width_m: float  # hinge to free edge
+    axis: str = "z"
+    z_m: float = 0.0
+
+    @property
+    def vertical(self) -> bool:
+        return self.axis == "z"
+
+
+@dataclass(frozen=True)
+class HingeRule:
+    """Which edge a door is hinged at, from where its handle sits on the closed panel: handles
+    sit near the free edge. ``horizontal``: a handle in the middle of the panel's width
+    (offset below ``centred_max`` of the half-width) and near its top or bottom (offset above
+    ``edge_min`` of the half-height) means a hinge at the opposite horizontal edge."""
+    horizontal: bool = False
+    centred_max: float = 0.5
+    edge_min: float = 0.6
 
 
 def estimate_hinge(link_pts: np.ndarray, handle_centroid: np.ndarray, face_x_m: float,
-                   panel_thickness_m: float) -> Hinge | None:
+                   panel_thickness_m: float, rule: HingeRule = HingeRule()) -> Hinge | None:
     """The hinge is on the door's outer edge farther from the handle (handles sit near the free edge)."""
     if len(link_pts) < 10:
         return None
     y_lo, y_hi = np.percentile(link_pts[:, 1], [0.5, 99.5])
+    x_hinge = face_x_m + panel_thickness_m
+    if rule.horizontal:
+        z_lo, z_hi = np.percentile(link_pts[:, 2], [0.5, 99.5])
+        across = abs(handle_centroid[1] - (y_lo + y_hi) / 2) / max((y_hi - y_lo) / 2, 1e-6)
+        up = (handle_centroid[2] - (z_lo + z_hi) / 2) / max((z_hi - z_lo) / 2, 1e-6)
+        if across < rule.centred_max and abs(up) > rule.edge_min:
+            bottom = up > 0  # handle high: hinged at the bottom, the top comes out and down
+            return Hinge(x_hinge, float((y_lo + y_hi) / 2), -1.0 if bottom else 1.0, float(z_hi - z_lo),
+                         axis="y", z_m=float(z_lo if bottom else z_hi))
     left = abs(handle_centroid[1] - y_lo) < abs(handle_centroid[1] - y_hi)  # handle low-y: hinge high-y (left)
     y_hinge = float(y_hi if left else y_lo)
-    return Hinge(face_x_m + panel_thickness_m, y_hinge, -1.0 if left else 1.0, float(y_hi - y_lo))
+    return Hinge(x_hinge, y_hinge, -1.0 if left else 1.0, float(y_hi - y_lo))
+
+
+def _rot_y(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def hinge_rotation(hinge: Hinge, angle: float) -> np.ndarray:
+    """3x3 rotation that carries the door (and a hand on it) from closed to ``angle`` (rad)."""
+    a = hinge.open_sign * angle
+    return rot_z(a) if hinge.vertical else _rot_y(a)
+
+
+def _plane(hinge: Hinge, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The two coordinates of ``p`` ((3,) or (N, 3)) relative to the hinge line in the plane the
+    door turns in, ordered so a turn about +axis turns them counter-clockwise: (x, y) for a
+    vertical hinge, (z, x) for a horizontal one."""
+    p = np.asarray(p, dtype=float)
+    if hinge.vertical:
+        return p[..., 0] - hinge.x_m, p[..., 1] - hinge.y_m
+    return p[..., 2] - hinge.z_m, p[..., 0] - hinge.x_m
 
 
 def rotate_about_hinge(p: np.ndarray, hinge: Hinge, angle: float) -> np.ndarray:
@@ -50,23 +100,39 @@ def rotate_about_hinge(p: np.ndarray, hinge: Hinge, angle: float) -> np.ndarray:
     a = hinge.open_sign * angle
     c, s = np.cos(a), np.sin(a)
     out = np.array(p, dtype=float)
-    dx, dy = out[..., 0] - hinge.x_m, out[..., 1] - hinge.y_m
-    out[..., 0] = hinge.x_m + c * dx - s * dy
-    out[..., 1] = hinge.y_m + s * dx + c * dy
+    du, dv = _plane(hinge, out)
+    u, v = c * du - s * dv, s * du + c * dv
+    if hinge.vertical:
+        out[..., 0], out[..., 1] = hinge.x_m + u, hinge.y_m + v
+    else:
+        out[..., 2], out[..., 0] = hinge.z_m + u, hinge.x_m + v
     return out
 
 
-def panel_direction(link_pts: np.ndarray, hinge: Hinge, min_radius_m: float) -> float | None:
-    """Bearing (rad, world) of the door panel's width direction, pointing from the hinge out.
+def bearing_about_hinge(p: np.ndarray, hinge: Hinge) -> float:
+    """Bearing (rad) of point ``p`` round the hinge line, in the plane the door turns in."""
+    du, dv = _plane(hinge, p)
+    return float(np.arctan2(dv, du))
 
-    The panel's principal axis in the ground plane, not the bearing of its points: a 2 cm thick
-    panel seen from its front when closed and from its back when wide open would shift a
-    bearing by twice its thickness's angle (~10 deg at 0.25 m); its axis does not move.
+
+def radius_from_hinge(p: np.ndarray, hinge: Hinge) -> float:
+    du, dv = _plane(hinge, p)
+    return float(np.hypot(du, dv))
+
+
+def panel_direction(link_pts: np.ndarray, hinge: Hinge, min_radius_m: float) -> float | None:
+    """Bearing (rad, round the hinge line) of the door panel's width direction, pointing from
+    the hinge out.
+
+    The panel's principal axis in the plane the door turns in, not the bearing of its points: a
+    2 cm thick panel seen from its front when closed and from its back when wide open would shift
+    a bearing by twice its thickness's angle (~10 deg at 0.25 m); its axis does not move.
     Points near the hinge are left out (the hinge edge is seen from odd angles).
     """
     if len(link_pts) < 5:
         return None
-    d = link_pts[:, :2] - np.array([hinge.x_m, hinge.y_m])
+    du, dv = _plane(hinge, link_pts)
+    d = np.column_stack([du, dv])
     r = np.hypot(d[:, 0], d[:, 1])
     far = r > max(min_radius_m, 0.3 * float(np.percentile(r, 95)))
     if far.sum() < 5:
@@ -92,7 +158,10 @@ class PushGeometry:
     """Points behind the door's free edge, in the closed door's frame, turned to the door's angle."""
 
     def __init__(self, h: Hinge, z: float, d: DoorParams):
-        """``z``: the height to push at (the handle's when closed); ``d``: the door's parameters."""
+        """``z``: the height to push at (the handle's when closed); ``d``: the door's parameters.
+        A vertical hinge only (a door hinged at its bottom or top edge is opened on its handle)."""
+        if not h.vertical:
+            raise ValueError(f"pushing a door from behind needs a vertical hinge, got axis {h.axis!r}")
         self.hinge, self.sign = h, h.open_sign  # the free edge lies at y = hinge + open_sign * width
         free = lambda r: h.y_m + h.open_sign * r  # noqa: E731
         front = h.x_m - d.panel_thickness_m

@@ -14,12 +14,13 @@ import numpy as np
 
 from az_manipulator.behavior.behaviours import ConditionBehaviour
 from az_manipulator.behavior.leaves import MotionCommand
-from az_manipulator.planar import rot_z, turn_between, yaw_of
+from az_manipulator.planar import turn_between
 from az_manipulator.policies.cabinet.behaviours import (FINGER_WIDTH, FINGERS_STILL_M, IK_RESULT, CabinetBehaviour,
                                                         CabinetMotion, IkFailureStreak)
 from az_manipulator.policies.cabinet.config import DoorParams
 from az_manipulator.policies.cabinet.episode import PushPlan
-from az_manipulator.policies.cabinet.opening import Hinge, PushGeometry, rotate_about_hinge
+from az_manipulator.policies.cabinet.opening import (PushGeometry, bearing_about_hinge, hinge_rotation,
+                                                     radius_from_hinge, rotate_about_hinge)
 from az_manipulator.robot_geometry import BASE_XY
 
 
@@ -184,14 +185,6 @@ PULL_DRAWER = {"whole_body": PullDrawerWholeBody, "base": PullDrawerByBase}
 
 
 # ====================================================================== door, on its handle
-def _bearing(p_W: np.ndarray, hinge: Hinge) -> float:
-    return yaw_of((p_W[0] - hinge.x_m, p_W[1] - hinge.y_m))
-
-
-def _radius(p_W: np.ndarray, hinge: Hinge) -> float:
-    return float(np.hypot(p_W[0] - hinge.x_m, p_W[1] - hinge.y_m))
-
-
 def pinch_pace(d: DoorParams, radius_m: float) -> tuple[float, float]:
     """(angle rate, lead) of a swing held by a pinch, the hand ``radius_m`` from the hinge.
 
@@ -206,6 +199,22 @@ def pinch_pace(d: DoorParams, radius_m: float) -> tuple[float, float]:
     r = max(radius_m, 1e-3)
     rate = min(max(d.pinch_speed_rad_s, d.pinch_speed_m_s / r, d.pinch_wide_rate_per_m * r), d.pull_speed_rad_s)
     return rate, d.pinch_lead_rad * rate / d.pinch_speed_rad_s
+
+
+# A TCP axis within this of a horizontal hinge's axis: the hand holds a bar along the hinge and may
+# turn about it (the arm cannot pitch a hand down far enough to follow a flap past ~1 rad).
+FREE_ABOUT_HINGE_RAD = 0.3
+
+
+def axis_along_hinge(R_WG: np.ndarray, hinge) -> np.ndarray | None:
+    """The TCP-frame axis (x: along a bar across the fingers, or y: the closing axis) parallel
+    to a horizontal hinge, or None (a vertical hinge: the hand turns with the door)."""
+    if hinge.vertical:
+        return None
+    k = int(np.argmax(np.abs(R_WG[1, :2])))  # the hinge runs along world y
+    if abs(R_WG[1, k]) < np.cos(FREE_ABOUT_HINGE_RAD):
+        return None
+    return np.eye(3)[k]
 
 
 FINGERS_SETTLED_STEPS = 3  # finger opening still this many steps running: settled on the part
@@ -260,15 +269,15 @@ class SwingDoor(OpeningMotion):
         # A pinch (fingers stopped on the part, and no knob behind them) holds by friction only.
         self.pinched = self.fingers_on_part(self.read(FINGER_WIDTH))
         self.fingers = FingerWatch()
-        self.speed_rad_s, self.lead_rad = pinch_pace(d, _radius(X[:3, 3], e.hinge)) if self.pinched else \
+        self.speed_rad_s, self.lead_rad = pinch_pace(d, radius_from_hinge(X[:3, 3], e.hinge)) if self.pinched else \
             (d.pull_speed_rad_s, d.lead_rad)
-        self.bearing0 = _bearing(X[:3, 3], e.hinge)
+        self.bearing0 = bearing_about_hinge(X[:3, 3], e.hinge)
         self.q0, self.s_m, self.cmd_rad = self.held_target(), 0.0, self.theta0
-        self.R_WG_closed = rot_z(-e.hinge.open_sign * self.theta0) @ R_WG
+        self.R_WG_closed = hinge_rotation(e.hinge, -self.theta0) @ R_WG
 
     def hand_angle(self) -> float:
         h = self.episode.hinge
-        return self.theta0 + h.open_sign * turn_between(self.bearing0, _bearing(self.X_WG()[:3, 3], h))
+        return self.theta0 + h.open_sign * turn_between(self.bearing0, bearing_about_hinge(self.X_WG()[:3, 3], h))
 
     def goal_reached(self) -> bool:
         p = self.progress()
@@ -330,6 +339,7 @@ class SwingDoorArc(_LedByIk, SwingDoor):
         super().start()
         self.arm_only = self.cfg.door.arc_arm_only_rad > 0  # this swing still moves the arm alone
         self.asked_arm_only = False  # the last command was an arm-only one
+        self.free_about = axis_along_hinge(self.R_WG_closed, self.episode.hinge)
 
     def command(self) -> MotionCommand:
         h = self.episode.hinge
@@ -343,13 +353,13 @@ class SwingDoorArc(_LedByIk, SwingDoor):
         # ahead of the door, and a zero lead would stall a door that is still free to turn.
         lead = max(self.cmd_rad - theta, 0.5 * self.lead_rad if door < self.until_rad else 0.0)
         p_W = rotate_about_hinge(self.X_WG()[:3, 3], h, lead)
-        R_WG = rot_z(h.open_sign * (theta + (0.0 if self.pinched else lead))) @ self.R_WG_closed
+        R_WG = hinge_rotation(h, theta + (0.0 if self.pinched else lead)) @ self.R_WG_closed
         result = self.read(IK_RESULT)
         if self.asked_arm_only and result is not None and not result.success:
             self.arm_only = False  # out of the arm's reach: the whole body from now on
         self.asked_arm_only = self.arm_only and door < self.cfg.door.arc_arm_only_rad
         return self.reach_cmd(p_W, R_WG, "close", loose=2.0, yaw=self.cfg.door.arc_yaw_free,
-                              arm_only=self.asked_arm_only)
+                              arm_only=self.asked_arm_only, free_about=self.free_about)
 
 
 class SwingDoorByBase(SwingDoor):
@@ -480,14 +490,16 @@ PUSH_DOOR = {"arc": PushDoorArc, "base": PushDoorByBase}
 
 # ====================================================================== conditions
 class DoorAjar(CabinetBehaviour, ConditionBehaviour):
-    """Open far enough for the hand to fit between the door and the cabinet front."""
+    """Open far enough for the hand to fit between the door and the cabinet front (of a door
+    hinged at a side: one hinged at its bottom or top is opened on its handle only)."""
 
     def __init__(self, name, board, cfg):
         self.cfg = cfg
         super().__init__(name, board)
 
     def holds(self) -> bool:
-        return (self.episode.progress or 0.0) >= self.cfg.door.push_min_rad
+        h = self.episode.hinge
+        return h is not None and h.vertical and (self.episode.progress or 0.0) >= self.cfg.door.push_min_rad
 
 
 class DoorOpen(CabinetBehaviour, ConditionBehaviour):

@@ -14,6 +14,9 @@ two doors, or is an open niche. Fronts are full-overlay: they sit a few millimet
 the body with their outer edges flush with the body's sides, and door hinges lie on the body's
 outer vertical edges, so a door swings past the side panel without touching it.
 
+Doors: single doors may also be hinged at their bottom or top edge (``meta["hinge_sides"]``:
+"bottom", "top"), their handle in the middle of the opposite edge.
+
 "Left" and "right" are as seen by someone facing the cabinet's front (looking along +x):
 left is +y.
 
@@ -43,6 +46,20 @@ MAX_HEIGHT = 1.3
 MAX_DEPTH = 0.62
 # A door opens to U(lo, hi) rad: real cupboards stop at 90 degrees, refrigerators and safes near 180.
 DOOR_RANGE_RAD = (np.pi / 2, np.pi)
+# A door alone in its row (where it can be: see _flap_side) is hinged at its bottom edge (a drop-front,
+# an oven's door) or its top
+# edge (a flap-up) this often; the rest at a side. Drawn from a stream of their own, so every other
+# part of every cabinet stays as it was.
+FLAP_PROBABILITY = {"bottom": 0.3, "top": 0.2}
+# A bottom-hinged door stops lying flat (or just short of it); a top-hinged one (only on the top
+# row: it rises above its hinge) opens past its dead point, so it stays up when let go, as
+# flap-ups on stays do. Their hinge line is on the door's front face, so the panel never turns
+# into the body or below its hinge.
+FLAP_RANGE_RAD = {"bottom": (np.pi / 2 - 0.1, np.pi / 2), "top": (1.75, 2.1)}
+FLAP_STREAM = 1  # the hinge stream's seed is (cabinet seed, this)
+# A bottom hinge at least this high: the opened door lies face down, its handle (standing up to
+# 7.5 cm off the front) under it, above the floor.
+FLAP_MIN_BOTTOM_HINGE_M = 0.1
 # Clear space behind a bar or knob: half the handles stand close to the front as most real ones
 # do (a finger's width or less), half leave a full finger's room.
 LOW_STANDOFF_M, HIGH_STANDOFF_M = (0.006, 0.02), (0.02, 0.05)
@@ -212,7 +229,8 @@ def generate_cabinet(seed: int, kind: str, scale: float, num_target_links: int) 
 
     body = LinkSpec("body", _body_parts(rng, rows, dims, style))
     spec = ArticulationSpec(name=f"cabinet_{kind}_{seed}", links=[body], joints=[], density=500.0, friction=1.0)
-    handle_styles, hinge_sides, targets = _add_moving_links(rng, spec, rows, dims, style)
+    flaps = np.random.default_rng([seed, FLAP_STREAM]) if kind == "door" else None
+    handle_styles, hinge_sides, targets = _add_moving_links(rng, spec, rows, dims, style, flaps)
 
     target_joints = [spec.joint_of(name).name for name in targets]
     spec.meta = {
@@ -425,8 +443,9 @@ def _door_bay_interior(rng: np.random.Generator, rows: list[_Row], dims: _Dims, 
 # Moving links
 # --------------------------------------------------------------------------------------------
 def _add_moving_links(rng: np.random.Generator, spec: ArticulationSpec, rows: list[_Row], dims: _Dims,
-                      style: _Style) -> tuple[dict, dict, list[str]]:
-    """Append drawer and door links; return handle styles, hinge sides and target link names."""
+                      style: _Style, flaps: np.random.Generator | None = None) -> tuple[dict, dict, list[str]]:
+    """Append drawer and door links; return handle styles, hinge sides and target link names.
+    ``flaps``: the stream that hinges single doors at their bottom or top edge (none: never)."""
     handle_styles: dict[str, str] = {}
     hinge_sides: dict[str, str] = {}
     targets: list[str] = []
@@ -444,6 +463,10 @@ def _add_moving_links(rng: np.random.Generator, spec: ArticulationSpec, rows: li
                 name = f"door_{n_doors}"
                 n_doors += 1
                 link, joint, handle = _door(rng, name, row, side, dims, style)
+                flap = _flap_side(flaps, row, row is rows[-1]) if row.n_doors == 1 and flaps else None
+                if flap is not None:  # the side door above was drawn all the same: the main stream is kept
+                    side = flap
+                    link, joint, handle = _flap_door(flaps, name, row, side, dims, style)
                 _append(spec, link, joint, handle_styles, handle)
                 hinge_sides[name] = side
                 if row.target:
@@ -461,6 +484,37 @@ def _hinge_sides(rng: np.random.Generator, n_doors: int) -> list[str]:
     if n_doors == 2:
         return ["left", "right"]
     return ["left" if rng.random() < 0.5 else "right"]
+
+
+def _flap_side(flaps: np.random.Generator, row: _Row, top_row: bool) -> str | None:
+    """"bottom", "top" or None (a side hinge) for a single door: a bottom hinge off the floor (an
+    oven's door opens above it), a top hinge on the top row."""
+    u = float(flaps.random())
+    if u < FLAP_PROBABILITY["bottom"]:
+        return "bottom" if row.front_z0 >= FLAP_MIN_BOTTOM_HINGE_M else None
+    if u < FLAP_PROBABILITY["bottom"] + FLAP_PROBABILITY["top"]:
+        return "top" if top_row else None
+    return None
+
+
+def _flap_door(rng: np.random.Generator, name: str, row: _Row, side: str, dims: _Dims,
+               style: _Style) -> tuple[LinkSpec, JointSpec, str]:
+    """An overlay door hinged at its bottom or top edge; the link frame is on the hinge line (the
+    door's front face at that edge), and opening swings the free edge out towards -x (down or up)."""
+    bottom = side == "bottom"
+    door_h = row.front_z1 - row.front_z0
+    w2 = dims.width / 2
+    face_x = 0.0
+    z_free = door_h if bottom else -door_h
+    z0, z1 = sorted((0.0, z_free))
+    panel = _box("door_panel", (face_x, -w2, z0), (style.front_t, w2, z1), style.front_color)
+    handle_style, handle_parts = _flap_handle(rng, _FrontRect(face_x, -w2, w2, z0, z1), z_free, style)
+    # Bottom hinge: a positive angle about -y brings the top (+z) towards -x; top hinge: about +y.
+    axis = (0.0, -1.0, 0.0) if bottom else (0.0, 1.0, 0.0)
+    origin = Pose((dims.front_x - style.gap - style.front_t, 0.0, row.front_z0 if bottom else row.front_z1))
+    joint = JointSpec(f"joint_{name}", "revolute", "body", name, origin=origin, axis=axis,
+                      lower=0.0, upper=float(rng.uniform(*FLAP_RANGE_RAD[side])))
+    return LinkSpec(name, [panel] + handle_parts), joint, handle_style
 
 
 def _drawer(rng: np.random.Generator, name: str, row: _Row, dims: _Dims,
@@ -635,6 +689,31 @@ def _door_handle(rng: np.random.Generator, front: _FrontRect, y_free: float, doo
             yc = y_free + inward * (edge_offset + length / 2)
             return choice, _bar_handle(front.face_x, (yc, zc), "y", length, size, color)
     yc = y_free + inward * (edge_offset + size.knob_radius)
+    return "knob", _knob_handle(front.face_x, (yc, zc), size, color)
+
+
+def _flap_handle(rng: np.random.Generator, front: _FrontRect, z_free: float,
+                 style: _Style) -> tuple[str, list[Part]]:
+    """A handle in the middle of a flap door's free (top or bottom) edge: a bar along it, a lip on
+    it, or a knob, within 15 % of the door's height of the edge (as on ovens and flap-ups)."""
+    size = _sample_handle_size(rng)
+    choice = str(rng.choice(("horizontal_bar", "edge_pull", "knob"), p=[0.6, 0.2, 0.2]))
+    inward = -1.0 if z_free > 0 else 1.0  # from the free edge towards the hinge
+    height, width = front.z1 - front.z0, front.y1 - front.y0
+    yc = float(rng.uniform(-0.05, 0.05)) * width
+    edge_offset = float(rng.uniform(0.012, max(0.015, min(0.06, 0.15 * height))))
+    color = style.handle_color
+    length = _bar_length(rng, width, size)
+    if choice == "edge_pull" and length is not None:
+        z_in = z_free + inward * float(rng.uniform(0.01, 0.02))
+        za, zb = sorted((z_in, z_in + inward * size.lip_t))
+        lip = _box("handle_lip", (front.face_x - size.lip_out, yc - length / 2, za),
+                   (front.face_x + 0.001, yc + length / 2, zb), color)
+        return choice, [lip]
+    if choice != "knob" and length is not None:
+        zc = z_free + inward * (edge_offset + size.thickness / 2)
+        return "horizontal_bar", _bar_handle(front.face_x, (yc, zc), "y", length, size, color)
+    zc = z_free + inward * (edge_offset + size.knob_radius)
     return "knob", _knob_handle(front.face_x, (yc, zc), size, color)
 
 
