@@ -199,3 +199,61 @@ def test_fingers_stuck_on_the_front_back_the_hand_off_until_they_close():
     assert close.done() and not close.command().gripper_targets  # done; the hand goes back to the grasp pose
     cfg_paper = CabinetPolicyConfig.load(DOOR, "paper")
     assert cfg_paper.motion.unjam_m == 0.0
+
+
+def test_a_hand_on_a_bar_along_a_horizontal_hinge_may_turn_about_the_bar():
+    from az_manipulator.policies.cabinet.opening_behaviours import axis_along_hinge
+    flap = O.Hinge(-0.25, 0.0, -1.0, 0.4, axis="y", z_m=0.3)
+    # TCP +z along +x (into the door), fingers closing vertically: TCP x runs along the bar (world y)
+    bar_grasp = P.grasp_rotation(np.array([1.0, 0, 0]), np.array([0, 0, 1.0]), None)
+    np.testing.assert_allclose(np.abs(axis_along_hinge(bar_grasp, flap)), [1.0, 0, 0])
+    # fingers closing along the hinge (a knob closed sideways): the closing axis is the free one
+    knob_grasp = P.grasp_rotation(np.array([1.0, 0, 0]), np.array([0, 1.0, 0]), None)
+    np.testing.assert_allclose(np.abs(axis_along_hinge(knob_grasp, flap)), [0, 1.0, 0])
+    assert axis_along_hinge(bar_grasp, O.Hinge(-0.25, 0.3, -1.0, 0.55)) is None  # side hinge: turns with the door
+    tilted = P.grasp_rotation(np.array([1.0, 0, 0]), np.array([0, np.sin(0.6), np.cos(0.6)]), None)
+    assert axis_along_hinge(tilted, flap) is None  # no TCP axis within 0.3 rad of the hinge
+
+
+def test_a_door_angle_that_jumps_in_one_step_is_a_misreading():
+    """A flap's panel seen edge-on read 0.69 -> 2.34 -> 0.83 rad: the jump is skipped, the last
+    angle kept (a stall test reading it would have stopped a door that was still turning)."""
+    cfg = door_cfg()
+    e = CabinetEpisode(cfg, "door")
+    e.hinge = O.Hinge(-0.02, 0.4, -1.0, 0.5)
+    rng = np.random.default_rng(2)
+
+    def panel(angle):
+        s = rng.uniform(0, 0.5, 800)
+        z = rng.uniform(0.3, 0.9, 800)
+        return np.array([-0.02, 0.4, 0.0]) + np.outer(s, [-np.sin(angle), -np.cos(angle), 0]) + np.outer(z, [0, 0, 1])
+
+    e.closed_direction = O.panel_direction(panel(0.0), e.hinge, 0.125)
+    e._update_progress(panel(0.69))
+    assert e.progress == pytest.approx(0.69, abs=0.02)
+    e._update_progress(panel(0.69 + cfg.door.max_step_rad + 0.2))
+    assert e.progress == pytest.approx(0.69, abs=0.02)  # kept
+    e._update_progress(panel(0.83))
+    assert e.progress == pytest.approx(0.83, abs=0.02)
+
+
+@pytest.mark.parametrize("bottom", [True, False])
+def test_a_flap_is_pushed_behind_its_free_edge_across_from_its_handle(bottom):
+    """A drop-front (bottom hinge) or flap-up (top hinge): the push goes beyond the free edge
+    (above or below it) and to the back face there, at the handle's y, and turns with the door."""
+    d = door_cfg().door
+    h = O.Hinge(-0.25, 0.0, -1.0 if bottom else 1.0, 0.4, axis="y", z_m=0.3 if bottom else 0.9)
+    handle = np.array([-0.3, 0.05, 0.66 if bottom else 0.54])
+    geo = O.PushGeometry(h, handle, d)
+    free_z = 0.7 if bottom else 0.5
+    beyond = 1.0 if bottom else -1.0  # above a drop-front's free edge, below a flap-up's
+    assert geo.side[1] == geo.out[1] == geo.contact[1] == pytest.approx(0.05)
+    assert (geo.side[2] - free_z) * beyond == pytest.approx(d.push_out_m)
+    assert geo.side[0] < h.x_m - d.panel_thickness_m < h.x_m < geo.contact[0]  # in front, then behind
+    assert (free_z - geo.contact[2]) * beyond == pytest.approx(d.push_inset_m)
+    np.testing.assert_allclose(geo.R_WG_closed[:, 2], [0, 0, -beyond])  # pointing along the panel to the hinge
+    for angle in (0.5, 1.2):
+        p = geo.at(geo.contact, angle)
+        assert O.radius_from_hinge(p, h) == pytest.approx(O.radius_from_hinge(geo.contact, h))
+        R = geo.rotation(angle, np.eye(3))
+        np.testing.assert_allclose(R[:, 2], O.hinge_rotation(h, angle) @ geo.R_WG_closed[:, 2], atol=1e-12)

@@ -255,3 +255,25 @@ def test_a_solve_stuck_at_its_start_is_solved_again():
     assert r.success, r.failure
     assert r.errors["right"]["pos_m"] < kin.config.stuck_retry.min_error_fraction * float(case["pos_tol"])
     assert not np.allclose(r.q, case["q"])
+
+
+def test_free_about_holds_one_axis_and_lets_the_hand_turn_about_it(single):
+    """A hand on a bar along a horizontal hinge: the bar's axis (TCP x) must stay put, the turn
+    about it may fall short of a pitch the arm cannot reach (a full orientation target fails)."""
+    q0 = single.model.start_configuration(height=0.5)
+    X = single.tcp_pose(q0, "right")
+    fixed_base = single.joint_mask(base=False, yaw=False, height=False)
+    c, s = np.cos(2.8), np.sin(2.8)
+    R = X[:3, :3] @ np.array([[1, 0, 0], [0, c, -s], [0, s, c]])  # turned 2.8 rad about TCP x
+    full = single.solve_ik(q0, [GripperTarget("right", X[:3, 3], R, 0.01, 0.05)], movable=fixed_base)
+    free = single.solve_ik(q0, [GripperTarget("right", X[:3, 3], R, 0.01, 0.05, free_about=np.array([1.0, 0, 0]))],
+                           movable=fixed_base)
+    assert free.success, free.failure
+    Xs = single.tcp_pose(free.q, "right")
+    assert vector_angle(Xs[:3, 0], R[:, 0]) <= 0.05 and np.linalg.norm(Xs[:3, 3] - X[:3, 3]) <= 0.01
+    if full.success:  # the arm reached the whole turn: the free target must have got near it too
+        assert vector_angle(Xs[:3, 2], R[:, 2]) <= 0.5
+    with pytest.raises(ValueError, match="free_about"):
+        GripperTarget("right", X[:3, 3], R, free_about=np.array([2.0, 0, 0]))
+    with pytest.raises(ValueError, match="free_about"):
+        GripperTarget("right", X[:3, 3], None, free_about=np.array([1.0, 0, 0]))

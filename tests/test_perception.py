@@ -413,6 +413,54 @@ def test_door_angle_hinge_side_and_hinge_line():
         assert O.door_angle(turned, hinge, closed_dir, min_radius) == pytest.approx(angle, abs=np.radians(1))
 
 
+def _flap(rng, angle, bottom: bool, n=2000):
+    """A door's front face 0.6 m wide, 0.4 m tall, hinged at its bottom (z = 0.3) or top
+    (z = 0.7) edge on the plane x = -0.02, turned out towards -x by ``angle``."""
+    s = rng.uniform(0, 0.4, n)  # distance from the hinge along the door
+    y = rng.uniform(-0.3, 0.3, n)
+    up = 1.0 if bottom else -1.0
+    free_dir = np.array([-np.sin(angle), 0.0, up * np.cos(angle)])
+    hinge = np.array([-0.02, 0.0, 0.3 if bottom else 0.7])
+    return hinge + np.outer(s, free_dir) + np.outer(y, [0, 1, 0])
+
+
+@pytest.mark.parametrize("bottom", [True, False])
+def test_a_handle_mid_width_near_an_edge_means_a_hinge_at_the_opposite_edge(bottom):
+    rng = np.random.default_rng(3)
+    closed = _flap(rng, 0.0, bottom)
+    handle = np.array([-0.06, 0.01, 0.66 if bottom else 0.34])  # near the free edge, mid-width
+    rule = O.HingeRule(horizontal=True, centred_max=0.5, edge_min=0.45)
+    hinge = O.estimate_hinge(closed, handle, -0.02, 0.0, rule)
+    assert hinge.axis == "y" and not hinge.vertical
+    assert hinge.open_sign == (-1.0 if bottom else 1.0)  # bottom: about -y, the top comes towards -x
+    assert hinge.z_m == pytest.approx(0.3 if bottom else 0.7, abs=0.005) and hinge.width_m == pytest.approx(0.4, abs=0.01)
+    closed_dir = O.panel_direction(closed, hinge, 0.1)
+    for angle in (0.3, 1.0, 1.5):
+        turned = _flap(rng, angle, bottom)
+        assert O.door_angle(turned, hinge, closed_dir, 0.1) == pytest.approx(angle, abs=np.radians(1))
+        carried = O.rotate_about_hinge(closed, hinge, angle)
+        assert O.door_angle(carried, hinge, closed_dir, 0.1) == pytest.approx(angle, abs=np.radians(1))
+        # a hand on the handle turns with the door: its approach (+x) tilts like the panel's normal
+        R = O.hinge_rotation(hinge, angle)
+        normal = R @ np.array([1.0, 0.0, 0.0])
+        assert normal[0] == pytest.approx(np.cos(angle)) and normal[2] == pytest.approx((1 if bottom else -1) * np.sin(angle))
+        p = O.rotate_about_hinge(handle, hinge, angle)
+        assert O.radius_from_hinge(p, hinge) == pytest.approx(O.radius_from_hinge(handle, hinge))
+        turn = hinge.open_sign * (O.bearing_about_hinge(p, hinge) - O.bearing_about_hinge(handle, hinge))
+        assert turn == pytest.approx(angle)
+    # the seed's rule (vertical only) reads the same door as hinged at a side
+    assert O.estimate_hinge(closed, handle, -0.02, 0.0).vertical
+
+
+def test_a_side_door_handle_keeps_a_vertical_hinge_under_the_horizontal_rule():
+    rng = np.random.default_rng(7)
+    closed, _ = _panel(rng, 0.0)  # 0.5 m wide (y 0.4 .. -0.1), 0.6 m tall (z 0.3 .. 0.9)
+    rule = O.HingeRule(horizontal=True, centred_max=0.5, edge_min=0.45)
+    for handle in ([-0.08, -0.05, 0.6], [-0.08, -0.05, 0.85], [-0.08, 0.12, 0.72]):  # near the free side,
+        hinge = O.estimate_hinge(closed, np.array(handle), -0.04, 0.02, rule)   # or mid-width but mid-height
+        assert hinge.vertical and hinge.open_sign == -1.0
+
+
 def test_opening_with_too_few_points_is_unknown():
     hinge = O.Hinge(0.0, 0.4, -1.0, 0.5)
     assert O.front_x(np.zeros((4, 3))) is None

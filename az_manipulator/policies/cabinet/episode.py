@@ -67,7 +67,7 @@ class CabinetEpisode:
         self.handle_angle = 0.0  # door angle at which the handle points were merged
         self.progress: float | None = None  # drawer opening (m) or door angle (rad), from the cloud
         self.at_limit = False  # the target stopped while being led: it is at its joint limit
-        self.handle_z: float | None = None  # handle height when closed (a door turns about z: it stays)
+        self.handle_p: np.ndarray | None = None  # handle centre when closed (where a push goes along the hinge)
         self.history: deque[float] = deque(maxlen=HISTORY_STEPS)
         self.handle_now = np.zeros((0, 3))  # this step's handle points (for logs)
         self._estimated_from = 1  # merged handle points the current estimate was made from
@@ -120,7 +120,7 @@ class CabinetEpisode:
             rule = O.HingeRule(d.hinges == "any", d.hinge_centred_max, d.hinge_edge_min)
             self.hinge = O.estimate_hinge(pts, self.handle.centroid, self.handle.face_x_m, d.panel_thickness_m, rule)
             if self.hinge is not None:
-                self.handle_z = float(self.handle.centroid[2])
+                self.handle_p = np.asarray(self.handle.centroid, float).copy()
                 self.closed_direction = O.panel_direction(pts, self.hinge, self._min_radius())
 
     def _min_radius(self) -> float:

@@ -155,32 +155,44 @@ def door_angle(link_pts: np.ndarray, hinge: Hinge, closed_direction: float, min_
 
 
 class PushGeometry:
-    """Points behind the door's free edge, in the closed door's frame, turned to the door's angle."""
+    """Points behind the door's free edge, in the closed door's frame, turned to the door's angle.
+    A side door is pushed at its handle's height; a flap (hinged at its bottom or top edge) across
+    from its handle: the hand goes beyond the free edge (below a flap-up, above a drop-front) and
+    pushes the back face there."""
 
-    def __init__(self, h: Hinge, z: float, d: DoorParams):
-        """``z``: the height to push at (the handle's when closed); ``d``: the door's parameters.
-        A vertical hinge only (a door hinged at its bottom or top edge is opened on its handle)."""
-        if not h.vertical:
-            raise ValueError(f"pushing a door from behind needs a vertical hinge, got axis {h.axis!r}")
-        self.hinge, self.sign = h, h.open_sign  # the free edge lies at y = hinge + open_sign * width
-        free = lambda r: h.y_m + h.open_sign * r  # noqa: E731
+    def __init__(self, h: Hinge, handle_p: np.ndarray, d: DoorParams):
+        """``handle_p``: the handle's centre when closed (where along the hinge to push);
+        ``d``: the door's parameters."""
+        self.hinge, self.sign = h, h.open_sign
         front = h.x_m - d.panel_thickness_m
-        self.side = np.array([front - d.push_out_m, free(h.width_m + d.push_out_m), z])
-        self.out = np.array([h.x_m + d.push_offset_m, free(h.width_m + d.push_out_m), z])
-        self.contact = np.array([h.x_m + d.push_offset_m, free(h.width_m - d.push_inset_m), z])
-        # The hand points along the panel towards the hinge, its wide side upright (fits the gap).
-        inward = np.array([0.0, -h.open_sign, 0.0])
-        self.R_WG_closed = grasp_rotation(inward, np.array([0.0, 0.0, 1.0]), None)
+        if h.vertical:  # the free edge lies at y = hinge + open_sign * width
+            free = lambda r: h.y_m + h.open_sign * r  # noqa: E731
+            z = float(handle_p[2])
+            self.side = np.array([front - d.push_out_m, free(h.width_m + d.push_out_m), z])
+            self.out = np.array([h.x_m + d.push_offset_m, free(h.width_m + d.push_out_m), z])
+            self.contact = np.array([h.x_m + d.push_offset_m, free(h.width_m - d.push_inset_m), z])
+            # The hand points along the panel towards the hinge, its wide side upright (fits the gap).
+            inward, along = np.array([0.0, -h.open_sign, 0.0]), np.array([0.0, 0.0, 1.0])
+        else:  # the free edge lies at z = hinge - open_sign * width (a drop-front's above its hinge)
+            free = lambda r: h.z_m - h.open_sign * r  # noqa: E731
+            y = float(handle_p[1])
+            self.side = np.array([front - d.push_out_m, y, free(h.width_m + d.push_out_m)])
+            self.out = np.array([h.x_m + d.push_offset_m, y, free(h.width_m + d.push_out_m)])
+            self.contact = np.array([h.x_m + d.push_offset_m, y, free(h.width_m - d.push_inset_m)])
+            inward, along = np.array([0.0, 0.0, h.open_sign]), np.array([0.0, 1.0, 0.0])
+        self.R_WG_closed = grasp_rotation(inward, along, None)
 
     def at(self, p: np.ndarray, angle: float) -> np.ndarray:
         return rotate_about_hinge(p, self.hinge, angle)
 
     def rotation(self, angle: float, R_WG_now: np.ndarray) -> np.ndarray:
-        R = rot_z(self.sign * angle) @ self.R_WG_closed
+        R = hinge_rotation(self.hinge, angle) @ self.R_WG_closed
         flipped = np.column_stack([-R[:, 0], -R[:, 1], R[:, 2]])  # the symmetric hand: nearer roll
         return flipped if np.trace(R_WG_now.T @ flipped) > np.trace(R_WG_now.T @ R) else R
 
     def tangent(self, angle: float) -> np.ndarray:
+        """The planar direction the contact moves in as the door opens (the seed's base pry, for
+        side doors)."""
         a, b = self.at(self.contact, angle), self.at(self.contact, angle + TANGENT_EPS_RAD)
         t = (b - a)[:2]
         return t / np.linalg.norm(t)

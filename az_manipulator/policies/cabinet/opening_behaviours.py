@@ -389,7 +389,7 @@ class GoRoundEdge(CabinetMotion):
 
     def start(self) -> None:
         e = self.episode
-        geo = PushGeometry(e.hinge, e.handle_z, self.cfg.door)
+        geo = PushGeometry(e.hinge, e.handle_p, self.cfg.door)
         theta0 = e.progress or 0.0
         e.push = PushPlan(geo, theta0, geo.rotation(theta0, self.X_WG()[:3, :3]), [geo.side, geo.out])
 
@@ -490,16 +490,14 @@ PUSH_DOOR = {"arc": PushDoorArc, "base": PushDoorByBase}
 
 # ====================================================================== conditions
 class DoorAjar(CabinetBehaviour, ConditionBehaviour):
-    """Open far enough for the hand to fit between the door and the cabinet front (of a door
-    hinged at a side: one hinged at its bottom or top is opened on its handle only)."""
+    """Open far enough for the hand to fit between the door and the cabinet front."""
 
     def __init__(self, name, board, cfg):
         self.cfg = cfg
         super().__init__(name, board)
 
     def holds(self) -> bool:
-        h = self.episode.hinge
-        return h is not None and h.vertical and (self.episode.progress or 0.0) >= self.cfg.door.push_min_rad
+        return (self.episode.progress or 0.0) >= self.cfg.door.push_min_rad
 
 
 class DoorOpen(CabinetBehaviour, ConditionBehaviour):
