@@ -257,3 +257,37 @@ def test_a_flap_is_pushed_behind_its_free_edge_across_from_its_handle(bottom):
         assert O.radius_from_hinge(p, h) == pytest.approx(O.radius_from_hinge(geo.contact, h))
         R = geo.rotation(angle, np.eye(3))
         np.testing.assert_allclose(R[:, 2], O.hinge_rotation(h, angle) @ geo.R_WG_closed[:, 2], atol=1e-12)
+
+
+def test_an_attempt_keeps_to_the_antipodal_grasp_it_chose_while_the_cloud_re_ranks():
+    """Antipodal pairs re-rank as the merged cloud grows; followed by rank, the pre-grasp chased a
+    new pair nearly every step (7119: budget exhausted). With sticky_m the attempt follows the
+    candidate nearest its choice, its hand orientation kept; a fallback choice (too few points)
+    gives way to the sampler's own grasps; by rank without sticky_m."""
+    cfg = door_cfg()
+    cfg.grasp.sampler = "antipodal"
+    e = CabinetEpisode(cfg, "door")
+    y, z = np.array([0, 1.0, 0]), np.array([0, 0, 1.0])
+    x = np.array([1.0, 0, 0])
+    a = P.GraspCandidate(np.array([-0.29, -0.21, 0.21]), y, x, 0.1, "antipodal w13mm")
+    e.grasps = [a]
+    p, R, _ = e.choose_grasp(0, np.eye(3))
+    np.testing.assert_allclose(p, a.position)
+    a2 = P.GraspCandidate(a.position + [0, -0.008, 0], P.grasp_rotation(x, y + 0.2 * z, None)[:, 1], x, 0.2, "antipodal w16mm")
+    b = P.GraspCandidate(a.position + [0, -0.05, 0], y, x, 0.05, "antipodal w18mm")
+    e.grasps = [b, a2]
+    p2, R2, approach = e.choose_grasp(0, np.eye(3))
+    np.testing.assert_allclose(p2, a2.position)
+    np.testing.assert_allclose(R2, R)
+    np.testing.assert_allclose(approach, R[:, 2])
+    cfg.grasp.antipodal.sticky_m = None
+    p3, _, _ = e.choose_grasp(0, np.eye(3))
+    np.testing.assert_allclose(p3, b.position)
+    # a choice made on too few points gives way once the sampler has grasps of its own
+    cfg.grasp.antipodal.sticky_m = 0.02
+    f = P.GraspCandidate(a.position, z, x, 0.1, "fallback(9 points < 12) z-closing@+0.00")
+    e.choice, e.grasps = None, [f]
+    e.choose_grasp(0, np.eye(3))
+    e.grasps = [b, P.GraspCandidate(a.position, z, x, 0.3, "antipodal w10mm")]
+    p4, _, _ = e.choose_grasp(0, np.eye(3))
+    np.testing.assert_allclose(p4, b.position)

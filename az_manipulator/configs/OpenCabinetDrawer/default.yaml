@@ -43,6 +43,7 @@ grasp:
     max_side_contacts: 80    # seen contacts whose hidden opposite is inferred
     nms_m: 0.01              # pair middles within 1 cm ...
     nms_rad: 0.35            # ... closing within 20 deg of a better one: the same grasp
+    sticky_m: 0.02           # (antipodal only) by rank, the pre-grasp chased a new pair nearly every step
   clearance:                 # the hand must fit where it grasps: candidates whose hand (21 cm across the
                              # fingers, 6 cm thick) would sit in seen geometry rank last (clearance.py)
     check: true

@@ -58,6 +58,8 @@ class AntipodalParams:
     max_side_contacts: int  # seen contacts whose hidden opposite is inferred (evenly strided)
     nms_m: float  # a candidate within this (pair middles) ...
     nms_rad: float  # ... and this closing-axis angle of a better one is the same grasp: dropped
+    sticky_m: float | None  # an attempt keeps to the candidate nearest the one it chose (pair middles
+    # within this, closing axes within nms_rad) while the growing cloud re-ranks them; None: by rank
 
 
 @dataclass

@@ -27,12 +27,16 @@ HISTORY_STEPS = 64  # enough for any stall window
 REESTIMATE_GROWTH = 1.05  # re-estimate the handle once its merged points grew by 5 %
 
 
+FALLBACK_LABEL = "fallback("  # the antipodal sampler's axis-aligned stand-ins (too few points)
+
+
 @dataclass
 class GraspChoice:
     """The candidate an attempt goes for, with the wrist roll fixed when it was first chosen
     (so the wrist never flips between two equal choices)."""
     key: tuple  # (candidate label, grasp index)
     R_WG: np.ndarray  # gripper (TCP) orientation in the world
+    candidate: P.GraspCandidate | None = None  # the candidate chosen (for grasp.antipodal.sticky_m)
 
 
 @dataclass
@@ -203,13 +207,37 @@ class CabinetEpisode:
     def choose_grasp(self, index: int, R_WG_now: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """(p_W of the grasp, R_WG, approach axis) of candidate ``index``; the roll is fixed (on
         :attr:`choice`) the first time a candidate is asked for, nearest the hand's ``R_WG_now``."""
+        tracked = self._tracked(index)
+        if tracked is not None:  # the same grasp, re-estimated: it moves, the hand keeps its orientation
+            self.choice.candidate = tracked
+            return tracked.position, self.choice.R_WG, self.choice.R_WG[:, 2].copy()
         g = self.grasp(index)
         if g is None:
             return None
         key = (g.label, index)
         if self.choice is None or self.choice.key != key:
-            self.choice = GraspChoice(key, P.grasp_rotation(g.approach_axis, g.closing_axis, R_WG_now))
+            self.choice = GraspChoice(key, P.grasp_rotation(g.approach_axis, g.closing_axis, R_WG_now), g)
         return g.position, self.choice.R_WG, g.approach_axis
+
+    def _tracked(self, index: int) -> P.GraspCandidate | None:
+        """With ``grasp.antipodal.sticky_m`` (antipodal sampler): the candidate nearest the one this
+        attempt chose, if still near enough; else None (choose by rank). Antipodal pairs re-rank
+        as the cloud grows: followed by rank, the pre-grasp chased a new pair nearly every step
+        and never settled."""
+        a = self.cfg.grasp.antipodal
+        c = self.choice
+        if (self.cfg.grasp.sampler != "antipodal" or a.sticky_m is None or c is None or c.candidate is None
+                or c.key[1] != index or not self.grasps):
+            return None
+        if FALLBACK_LABEL in c.candidate.label and FALLBACK_LABEL not in self.grasps[0].label:
+            return None  # chosen on too few points: the sampler's own grasps replace it
+        best, best_d = None, np.inf
+        for g in self.grasps:
+            cos = abs(float(np.dot(g.closing_axis, c.candidate.closing_axis)))
+            d = float(np.linalg.norm(g.position - c.candidate.position))
+            if d <= a.sticky_m and cos >= np.cos(a.nms_rad) and d < best_d:
+                best, best_d = g, d
+        return best
 
     def mark_touched(self) -> None:
         self.touched = True
