@@ -198,3 +198,28 @@ def test_drawer_policy_opens_a_test_drawer():
         assert info["success"], (info["open_fraction"], p.behavior_state, p.failure_reason)
     finally:
         env.close()
+
+
+@pytest.mark.sim
+def test_door_policy_opens_a_bottom_hinged_door():
+    """door-test-007 is hinged at its bottom edge: the tree reads a horizontal hinge from the
+    handle in the middle of the top edge and swings the door down to its limit."""
+    gym = pytest.importorskip("gymnasium")
+    import az_manipulator  # noqa: F401  (registers the tasks)
+    from az_manipulator.sim.objects import splits
+
+    assert splits.generate(splits.get_model("door-test-007")).meta["hinge_sides"]["door_0"] == "bottom"
+    env = gym.make(DOOR, split="test", model_id="door-test-007", camera_size=(200, 80))
+    try:
+        p = OpenCabinetDoorPolicy(DOOR)
+        obs, info = env.reset(seed=0)
+        p.reset()
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(p.act(obs))
+            done = terminated or truncated
+        h = p.episode.hinge
+        assert h is not None and h.axis == "y" and h.open_sign == -1.0, h
+        assert info["success"], (info["open_fraction"], p.behavior_state, p.failure_reason)
+    finally:
+        env.close()

@@ -235,6 +235,11 @@ def test_a_door_angle_that_jumps_in_one_step_is_a_misreading():
     assert e.progress == pytest.approx(0.69, abs=0.02)  # kept
     e._update_progress(panel(0.83))
     assert e.progress == pytest.approx(0.83, abs=0.02)
+    # a door that really jumps (a flap falling open): the second reading in a row is taken
+    e._update_progress(panel(1.3))
+    assert e.progress == pytest.approx(0.83, abs=0.02)
+    e._update_progress(panel(1.7))
+    assert e.progress == pytest.approx(1.7, abs=0.02)
 
 
 @pytest.mark.parametrize("bottom", [True, False])

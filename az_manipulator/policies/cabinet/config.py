@@ -154,7 +154,7 @@ class DoorParams:
     stall_steps: int
     stall_rad: float
     max_step_rad: float  # a door angle read this much off the last one in one step is a misreading
-    # (a flap's panel seen edge-on): skipped
+    # (a flap's panel seen edge-on): skipped, one step at a time (a second such reading is taken)
     slip_m: float  # the hand went this much farther round (arc length) than the door: lost it
     # grasp-and-open phase
     pull_speed_rad_s: float  # arc: commanded angle rate; swing base: unused

@@ -73,6 +73,7 @@ class CabinetEpisode:
         self.at_limit = False  # the target stopped while being led: it is at its joint limit
         self.handle_p: np.ndarray | None = None  # handle centre when closed (where a push goes along the hinge)
         self.history: deque[float] = deque(maxlen=HISTORY_STEPS)
+        self._skipped_last = False  # the last door angle read was skipped as a misreading
         self.handle_now = np.zeros((0, 3))  # this step's handle points (for logs)
         self._estimated_from = 1  # merged handle points the current estimate was made from
         self._unranked: list[P.GraspCandidate] = []  # this estimate's candidates before the hand-fits test
@@ -137,9 +138,12 @@ class CabinetEpisode:
             value = None if x is None else self.closed_ref - x
         elif self.kind == "door" and self.hinge is not None and self.closed_direction is not None:
             value = O.door_angle(link_pts, self.hinge, self.closed_direction, self._min_radius())
-            if value is not None and self.progress is not None and \
+            if value is not None and self.progress is not None and not self._skipped_last and \
                     abs(value - self.progress) > self.cfg.door.max_step_rad:
-                value = None  # a misreading: keep the last angle
+                value = None  # a misreading: keep the last angle (one step: a door falling open is fast)
+                self._skipped_last = True
+            else:
+                self._skipped_last = False
         if value is not None:
             self.progress = value
         if self.progress is not None:
