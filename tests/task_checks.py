@@ -2,6 +2,20 @@
 import numpy as np
 
 
+def play_episode(env, actor, seed: int = 0, bind: bool = False) -> dict:
+    """One episode of ``actor`` (a policy, or with ``bind`` an oracle bound to the env) from
+    level ``seed``; the last step's info."""
+    obs, info = env.reset(seed=seed)
+    if bind:
+        actor.bind_env(env.unwrapped)
+    actor.reset()
+    done = False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(actor.act(obs))
+        done = terminated or truncated
+    return info
+
+
 def assert_random_actions_never_succeed(env, seed: int, levels: int) -> None:
     """Uniform random actions over whole episodes of the first ``levels`` levels: never a success."""
     rng = np.random.default_rng(seed)

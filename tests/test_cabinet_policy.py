@@ -4,6 +4,7 @@ import pytest
 
 from az_manipulator.behavior import render_tree
 import obs_builders
+from task_checks import play_episode
 from az_manipulator.obs_format import ObservationError
 from az_manipulator.config import load_yaml, variant_path
 from az_manipulator.policies.cabinet import opening as O
@@ -189,15 +190,11 @@ def test_drawer_policy_opens_a_test_drawer():
     env = gym.make(DRAWER, split="test", camera_size=(200, 80))
     try:
         p = OpenCabinetDrawerPolicy(DRAWER)
-        obs, info = env.reset(seed=0)
-        p.reset()
-        done = False
-        while not done:
-            obs, _, terminated, truncated, info = env.step(p.act(obs))
-            done = terminated or truncated
+        info = play_episode(env, p)
         assert info["success"], (info["open_fraction"], p.behavior_state, p.failure_reason)
     finally:
         env.close()
+
 
 
 @pytest.mark.sim
@@ -212,12 +209,7 @@ def test_door_policy_opens_a_bottom_hinged_door():
     env = gym.make(DOOR, split="test", model_id="door-test-007", camera_size=(200, 80))
     try:
         p = OpenCabinetDoorPolicy(DOOR)
-        obs, info = env.reset(seed=0)
-        p.reset()
-        done = False
-        while not done:
-            obs, _, terminated, truncated, info = env.step(p.act(obs))
-            done = terminated or truncated
+        info = play_episode(env, p)
         h = p.episode.hinge
         assert h is not None and h.axis == "y" and h.open_sign == -1.0, h
         assert info["success"], (info["open_fraction"], p.behavior_state, p.failure_reason)

@@ -9,6 +9,7 @@ from az_manipulator.sim.oracles import bucket as oracle_bucket
 from az_manipulator.sim.oracles import chair as oracle_chair
 from az_manipulator.sim.oracles import surface
 from az_manipulator.sim.oracles.chair import oracle_config
+from task_checks import play_episode
 
 
 def test_box_and_cylinder_samples_lie_on_their_surfaces():
@@ -50,14 +51,7 @@ def _play(env_id: str, oracle, level: int) -> dict:
 
     env = gym.make(env_id, split="test", obs_mode="agent")
     try:
-        obs, info = env.reset(seed=level)
-        oracle.bind_env(env.unwrapped)
-        oracle.reset()
-        done = False
-        while not done:
-            obs, _, terminated, truncated, info = env.step(oracle.act(obs))
-            done = terminated or truncated
-        return info
+        return play_episode(env, oracle, seed=level, bind=True)
     finally:
         env.close()
 
