@@ -99,7 +99,9 @@ def hinge_side(env, u) -> str:
     hinge_p = np.asarray(pose.p, float)
     from az_manipulator.sim.single import only
 
-    centre = np.asarray(only(u.target_link).get_pose().p, float)
+    link = only(u.target_link)
+    # The door's mass centre, not its link frame: a link frame may lie on the hinge line itself.
+    centre = np.asarray((link.get_pose() * link.cmass_local_pose).p, float)
     if abs(axis[2]) > 0.7:  # vertical axis: a side hinge
         return "right" if hinge_p[1] < centre[1] else "left"  # seen from -x, +y is on the left
     return "bottom" if hinge_p[2] < centre[2] else "top"
@@ -176,7 +178,7 @@ def measure_source(task: str, source: str, camera_size, max_objects) -> tuple[st
             continue
         n = targets_of(u) if task != "bucket" else 1
         for k in range(n):
-            if k:
+            if task != "bucket":  # each target link once (a level's own draw may pick any of them)
                 u.fixed_link_index = k
                 obs, _ = env.reset(seed=0, options={"model_id": model_id})
             row = measure_bucket(env, obs) if task == "bucket" else measure_cabinet(env, obs, task)
