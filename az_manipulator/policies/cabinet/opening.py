@@ -163,23 +163,20 @@ class PushGeometry:
     def __init__(self, h: Hinge, handle_p: np.ndarray, d: DoorParams):
         """``handle_p``: the handle's centre when closed (where along the hinge to push);
         ``d``: the door's parameters."""
-        self.hinge, self.sign = h, h.open_sign
+        self.hinge = h
         front = h.x_m - d.panel_thickness_m
-        if h.vertical:  # the free edge lies at y = hinge + open_sign * width
-            free = lambda r: h.y_m + h.open_sign * r  # noqa: E731
-            z = float(handle_p[2])
-            self.side = np.array([front - d.push_out_m, free(h.width_m + d.push_out_m), z])
-            self.out = np.array([h.x_m + d.push_offset_m, free(h.width_m + d.push_out_m), z])
-            self.contact = np.array([h.x_m + d.push_offset_m, free(h.width_m - d.push_inset_m), z])
+        if h.vertical:  # the free edge lies at y = hinge + open_sign * width; pushed at the handle's height
+            def point(x: float, r: float) -> np.ndarray:  # x, and r from the hinge along the closed panel
+                return np.array([x, h.y_m + h.open_sign * r, float(handle_p[2])])
             # The hand points along the panel towards the hinge, its wide side upright (fits the gap).
             inward, along = np.array([0.0, -h.open_sign, 0.0]), np.array([0.0, 0.0, 1.0])
         else:  # the free edge lies at z = hinge - open_sign * width (a drop-front's above its hinge)
-            free = lambda r: h.z_m - h.open_sign * r  # noqa: E731
-            y = float(handle_p[1])
-            self.side = np.array([front - d.push_out_m, y, free(h.width_m + d.push_out_m)])
-            self.out = np.array([h.x_m + d.push_offset_m, y, free(h.width_m + d.push_out_m)])
-            self.contact = np.array([h.x_m + d.push_offset_m, y, free(h.width_m - d.push_inset_m)])
+            def point(x: float, r: float) -> np.ndarray:
+                return np.array([x, float(handle_p[1]), h.z_m - h.open_sign * r])
             inward, along = np.array([0.0, 0.0, h.open_sign]), np.array([0.0, 1.0, 0.0])
+        self.side = point(front - d.push_out_m, h.width_m + d.push_out_m)
+        self.out = point(h.x_m + d.push_offset_m, h.width_m + d.push_out_m)
+        self.contact = point(h.x_m + d.push_offset_m, h.width_m - d.push_inset_m)
         self.R_WG_closed = grasp_rotation(inward, along, None)
 
     def at(self, p: np.ndarray, angle: float) -> np.ndarray:
