@@ -275,6 +275,46 @@ def test_bar_handle_centroid_shape_and_grasps(vertical):
     assert np.allclose(R[:, 2], best.approach_axis) and abs(R[:, 1] @ best.closing_axis) == pytest.approx(1.0)
 
 
+def grip_on_a_mount(rng, mount_front_x: float, mount_y=(-0.022, 0.011)):
+    """A refrigerator's handle as the real model shows it: a vertical grip 22 mm wide, 44 mm deep
+    and 16 cm long (z 0.35-0.51) on a flush mount strip up to z 0.81, the strip wider on one
+    side of the grip (y ``mount_y``) and its front at ``mount_front_x`` (the face at x = 0)."""
+    grip = np.column_stack([rng.uniform(-0.044, -0.011, 3000), rng.uniform(-0.011, 0.011, 3000),
+                            rng.uniform(0.35, 0.51, 3000)])
+    mount = np.column_stack([rng.uniform(mount_front_x, 0.0, 3000), rng.uniform(*mount_y, 3000),
+                             rng.uniform(0.35, 0.81, 3000)])
+    front = np.column_stack([np.zeros(3000), rng.uniform(-0.3, 0.3, 3000), rng.uniform(0.2, 0.9, 3000)])
+    return np.vstack([grip, mount]), front
+
+
+def test_grasps_lie_on_a_grip_not_on_its_flush_mount():
+    rng = np.random.default_rng(7)
+    handle, front = grip_on_a_mount(rng, mount_front_x=-0.0005)
+    est = _estimate(handle, front)
+    assert est.extent_z_m > 0.4  # the mask: grip and mount, 46 cm tall
+    grasps = _grasps(est, handle)
+    best = grasps[0]
+    assert 0.35 + 0.02 < best.position[2] < 0.51 - 0.02  # on the grip, not the middle of the mask (0.58)
+    assert all(0.35 <= g.position[2] <= 0.51 for g in grasps)
+    assert best.position[1] == pytest.approx(0.0, abs=0.003)  # across the grip alone
+    assert best.position[0] == pytest.approx(est.face_x_m - CAB.grasp.face_clearance_m, abs=0.001)
+    # The seed's placement (grip_standoff_m off) centres them on the whole mask.
+    seed = grasp_candidates(est, handle, dataclasses.replace(CAB.grasp, grip_standoff_m=None), CAB.handle.round_ratio)
+    assert seed[0].position[2] > 0.51
+
+
+def test_fingertips_stop_short_of_a_mount_reaching_out_beside_the_grip():
+    rng = np.random.default_rng(8)
+    handle, front = grip_on_a_mount(rng, mount_front_x=-0.006)  # the strip 6 mm proud, wider than the grip
+    est = _estimate(handle, front)
+    best = _grasps(est, handle)[0]
+    assert best.position[0] == pytest.approx(-0.006 - CAB.grasp.face_clearance_m, abs=0.0015)
+    # The same strip only behind the grip (no wider): the face is the limit.
+    handle, front = grip_on_a_mount(rng, mount_front_x=-0.006, mount_y=(-0.009, 0.009))
+    est = _estimate(handle, front)
+    assert _grasps(est, handle)[0].position[0] == pytest.approx(est.face_x_m - CAB.grasp.face_clearance_m, abs=1e-9)
+
+
 def test_grasp_rotation_keeps_the_roll_nearer_the_hand():
     R = grasp_rotation(np.array([1.0, 0, 0]), np.array([0, 0, 1.0]), None)
     flipped = np.column_stack([-R[:, 0], -R[:, 1], R[:, 2]])

@@ -60,6 +60,8 @@ grasp:
   face_clearance_m: 0.012     # fingertips reach ~9.5 mm past the TCP: keep them off the front. As deep as
                               # that: the fingers close past a round bar's middle and hold it (at 16 mm a
                               # door's pinched 17 mm bar opened 5/10 of its levels, 9/10 at 12 mm)
+  grip_standoff_m: 0.01       # handle points 1 cm off the face are the grip: a real fridge's grip sits on a
+                              # flush plate three times its length (grasps centred on both closed on the plate)
   pregrasp_m: 0.10
   along_step_m: 0.025
   along_fraction: 0.6

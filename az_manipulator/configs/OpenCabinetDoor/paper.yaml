@@ -12,6 +12,7 @@ grasp:
   clearance:
     check: false             # the seed never tests whether the hand fits
   width_trim_pct: 0.0         # the full span of the points
+  grip_standoff_m: null       # the seed centred its grasps on the whole handle mask
   style: pinch                # the seed: an antipodal grasp, pads on the handle's middle
   knob_closing: vertical      # the seed had no preference: the start wrist roll
 motion:

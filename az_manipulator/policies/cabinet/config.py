@@ -86,6 +86,8 @@ class GraspParams:
     depth_m: float  # pinch: TCP this far behind the middle of the part it closes on
     face_clearance_m: float  # either: the TCP stays this far in front of the door/drawer face
     # (the fingertips reach 9.5 mm past the TCP)
+    grip_standoff_m: float | None  # handle points this far off the face are the grip; where they are
+    # a shorter stretch than the whole handle (a grip on a flush mount plate), grasps lie on them (None: off)
     pregrasp_m: float  # pre-grasp pose: this far back along the approach axis
     along_step_m: float  # candidate grasp centres spaced this far along the handle
     along_fraction: float  # ... within this fraction of the handle's half-length of its centre

@@ -15,8 +15,10 @@ import numpy as np
 
 from az_manipulator.policies.cabinet.config import GraspParams, HandlePerception
 from az_manipulator.policies.cabinet.grasp_sampler import antipodal_candidates
+from az_manipulator.robot_geometry import FINGER_BOX_TCP
 
 APPROACH_CLOSED = np.array([1.0, 0.0, 0.0])  # into a closed front
+FINGER_THICKNESS_M = FINGER_BOX_TCP[1][1] - FINGER_BOX_TCP[0][1]  # a finger beyond its pad, along the closing axis
 MAX_LINK_POINTS = 4000  # link points kept a step (evenly strided): plenty for a front's geometry
 
 
@@ -155,6 +157,11 @@ def axis_aligned_candidates(handle: HandleEstimate, handle_pts: np.ndarray, cfg:
     long_axis = 1 if ey >= ez else 2  # world index: y (horizontal handle) or z (vertical)
     cross_axis = 3 - long_axis
     half_len = max(ey, ez) / 2
+    middle = handle.centroid.copy()
+    grip = proud_grip(handle_pts, handle.face_x_m, long_axis, cfg)
+    if grip is not None:  # a grip on a flush mount: the candidates lie along the grip alone
+        lo_l, hi_l = np.percentile(grip[:, long_axis], [2, 98])
+        middle[long_axis], half_len = (lo_l + hi_l) / 2, (hi_l - lo_l) / 2
     steps = [0.0]
     k = 1
     while k * cfg.along_step_m <= cfg.along_fraction * half_len:
@@ -168,12 +175,13 @@ def axis_aligned_candidates(handle: HandleEstimate, handle_pts: np.ndarray, cfg:
         penalty = 0.0 if closing == cross_axis else (cfg.cross_penalty_m if not round_handle else cfg.along_step_m / 2)
         axis = np.zeros(3)
         axis[closing] = 1.0
+        part = handle_pts if grip is None else grip
         for s in steps:
-            centre = handle.centroid.copy()
+            centre = middle.copy()
             centre[long_axis] += s
-            slab = handle_pts[np.abs(handle_pts[:, long_axis] - centre[long_axis]) < cfg.slab_m]
+            slab = part[np.abs(part[:, long_axis] - centre[long_axis]) < cfg.slab_m]
             if len(slab) < 2 or closing == long_axis:
-                slab = handle_pts  # closing along the handle: the fingers must span all of it
+                slab = part  # closing along the handle: the fingers must span all of it
             # The antipodal test on a robust span: points merged from several viewpoints carry
             # strays off the part's edges. Centre and depth keep the full span (the hook's depth
             # from a trimmed span fell short on real door handles).
@@ -186,12 +194,50 @@ def axis_aligned_candidates(handle: HandleEstimate, handle_pts: np.ndarray, cfg:
             # A bar seen from the front is about as deep as it is wide. Hook: pads just behind it
             # (a lip has no space behind: the face limit turns the hook into a pinch on its rear).
             deep = width + cfg.hook_behind_m if cfg.style == "hook" else width / 2 + cfg.depth_m
-            room = front + deep <= handle.face_x_m - cfg.face_clearance_m
-            centre[0] = max(min(front + deep, handle.face_x_m - cfg.face_clearance_m), front)
+            face = handle.face_x_m if grip is None else mount_front(handle_pts, handle.face_x_m, centre, closing,
+                                                                    slab[:, closing], cfg)
+            room = front + deep <= face - cfg.face_clearance_m
+            centre[0] = max(min(front + deep, face - cfg.face_clearance_m), front)
             out.append(GraspCandidate(centre, axis, APPROACH_CLOSED.copy(), abs(s) + penalty,
                                       f"{label_prefix}{'yz'[closing - 1]}-closing@{s:+.2f}", cfg.style == "hook" and room))
     out.sort(key=lambda g: g.score)
     return out[:cfg.max_candidates]
+
+
+MIN_GRIP_POINTS = 20  # fewer points standing off the face: no grip told apart from its mount
+
+
+def proud_grip(handle_pts: np.ndarray, face_x: float, long_axis: int, cfg: GraspParams) -> np.ndarray | None:
+    """The handle points standing ``grip_standoff_m`` or more off the face, where they cover a
+    stretch of the long axis ``along_step_m`` shorter than all of them: a grip on a mount plate
+    flush with the door (a real refrigerator's 16 cm grip on a 46 cm plate, 4 mm proud: the
+    candidates, centred on the whole, closed on the plate's edges). None: no such mount (every
+    procedural handle), the whole handle is the grip."""
+    if cfg.grip_standoff_m is None:
+        return None
+    grip = handle_pts[handle_pts[:, 0] < face_x - cfg.grip_standoff_m]
+    if len(grip) < MIN_GRIP_POINTS:
+        return None
+    full = np.ptp(np.percentile(handle_pts[:, long_axis], [2, 98]))
+    part = np.ptp(np.percentile(grip[:, long_axis], [2, 98]))
+    return grip if full - part > cfg.along_step_m else None
+
+
+def mount_front(handle_pts: np.ndarray, face_x: float, centre: np.ndarray, closing: int,
+                grip_span: np.ndarray, cfg: GraspParams) -> float:
+    """Where the fingertips must stop short of at a grasp on a grip with a flush mount: the face,
+    or the mount's front where it reaches out past the grip's sides within the open fingers'
+    sweep (the fingers closing round the grip would land on it)."""
+    long_axis = 3 - closing
+    near = handle_pts[(np.abs(handle_pts[:, long_axis] - centre[long_axis]) < cfg.slab_m)
+                      & (handle_pts[:, 0] >= face_x - cfg.grip_standoff_m)]
+    c = near[:, closing]
+    beside = (c < grip_span.min()) | (c > grip_span.max())
+    swept = np.abs(c - centre[closing]) < cfg.max_opening_m / 2 + FINGER_THICKNESS_M
+    mount = near[beside & swept]
+    if len(mount) < 3:
+        return face_x
+    return min(face_x, float(np.percentile(mount[:, 0], 5)))
 
 
 def grasp_rotation(approach: np.ndarray, closing: np.ndarray, current: np.ndarray | None) -> np.ndarray:
