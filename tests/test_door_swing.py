@@ -95,6 +95,39 @@ def test_a_pinch_sliding_out_of_the_fingers_fails_the_swing_once_the_hand_leads(
     assert "slipped out of the pinch at 0.00 rad (fingers 18.0 -> 11.0 mm)" in swing.feedback_message
 
 
+def test_fingers_closed_far_past_the_part_with_the_door_stopped_are_a_slip_not_the_limit():
+    """An edge pull's fingers closed 66 -> 12 mm as the door stopped at 0.77 of its range; the hand,
+    sliding off along the door's radius, ran no farther round than the door, and the stall read as
+    the limit (HoldStill below the threshold). Closed 15 mm past the part, the stall is a slip."""
+    cfg = door_cfg()
+    board, swing = swing_on_board(cfg, 0.070)
+    d, e = cfg.door, swing.episode
+    for width in (0.066, 0.066, 0.066, 0.066):
+        board.set(FINGER_WIDTH, width)
+        swing.observe()
+    board.set(IK_RESULT, ik(True))
+    stopped = d.min_open_rad + 0.3
+    e.progress = stopped
+    e.stalled = lambda steps, eps: True
+    swing.steps = d.stall_steps + 2
+    swing.hand_angle = lambda: stopped  # the hand no farther round than the door
+    board.set(FINGER_WIDTH, 0.059)  # 7 mm: a squeeze at the limit
+    swing.observe()
+    assert swing.limit_reached() and swing.slipped() is None
+    board2, swing2 = swing_on_board(cfg, 0.070)
+    for width in (0.066, 0.066, 0.066, 0.066, 0.040, 0.012):  # settled, then closed 54 mm past it
+        board2.set(FINGER_WIDTH, width)
+        swing2.observe()
+    board2.set(IK_RESULT, ik(True))
+    swing2.episode.progress = stopped
+    swing2.episode.stalled = lambda steps, eps: True
+    swing2.steps = d.stall_steps + 2
+    swing2.hand_angle = lambda: stopped
+    assert not swing2.limit_reached()
+    assert swing2.update() == Status.FAILURE
+    assert "slipped out of the pinch" in swing2.feedback_message and "66.0 -> 12.0 mm" in swing2.feedback_message
+
+
 def test_paper_keeps_the_door_as_it_was_measured():
     d, m = door_cfg("paper").door, CabinetPolicyConfig.load(DOOR, "paper").motion
     assert (d.pinch_pace, d.finger_slip, d.push_out_m) == ("angular", False, 0.10)

@@ -25,6 +25,7 @@ from az_manipulator.robot_geometry import BASE_XY
 
 
 PINCH_CLOSED_FURTHER_M = 0.004  # a pinch's fingers closed this much past where they stopped: the part slid out
+PINCH_LOST_M = 0.015  # ... this much: it is out of them (a squeeze at a door's limit closed them at most 7 mm)
 
 
 class OpeningMotion(CabinetMotion):
@@ -232,6 +233,7 @@ class FingerWatch:
         self.prev_m: float | None = None
         self.still_steps = 0
         self.closed_further = False
+        self.lost = False  # closed PINCH_LOST_M past where they settled
 
     def see(self, width_m: float) -> None:
         still = self.prev_m is not None and abs(width_m - self.prev_m) < FINGERS_STILL_M
@@ -240,8 +242,9 @@ class FingerWatch:
         if self.settled_m is None:
             if self.still_steps >= FINGERS_SETTLED_STEPS:
                 self.settled_m = width_m
-        elif width_m < self.settled_m - PINCH_CLOSED_FURTHER_M:
-            self.closed_further = True
+        else:
+            self.closed_further |= width_m < self.settled_m - PINCH_CLOSED_FURTHER_M
+            self.lost |= width_m < self.settled_m - PINCH_LOST_M
 
 
 class SwingDoor(OpeningMotion):
@@ -291,9 +294,12 @@ class SwingDoor(OpeningMotion):
 
     def grip_lost(self) -> bool:
         """With ``door.limit_needs_grip``: the hand runs on, halfway to a slip, beyond a door that
-        stopped: the handle is sliding out of its grip, the door is not at its limit (a pinched
-        bar twisted out of the fingers at 0.7 of its range, and the tree took that for open)."""
-        return self.cfg.door.limit_needs_grip and self.ahead_m() > self.cfg.door.slip_m / 2
+        stopped, or a pinch's fingers closed ``PINCH_LOST_M`` past the part: the handle is out of
+        its grip, the door is not at its limit (a pinched bar twisted out of the fingers at 0.7 of
+        its range, and an edge pull's fingers closed 66 -> 12 mm at 0.77 of it, and the tree took
+        both for open)."""
+        d = self.cfg.door
+        return d.limit_needs_grip and (self.ahead_m() > d.slip_m / 2 or (self.pinched and self.fingers.lost))
 
     def slipped(self) -> str | None:
         e = self.episode
@@ -304,8 +310,11 @@ class SwingDoor(OpeningMotion):
         # Fingers closing further alone do not tell a slip from a squeeze (a firm pinch on a
         # procedural bar closed 6.7 mm, real slips 6.0-6.4 mm): the hand must be on its way
         # ahead of the door too, halfway to the plain slip test (as the drawer's pull judges).
+        # Closed far past the part with the door stopped: out of the fingers, however far the hand
+        # has gone (a hand sliding off along the door's radius runs no farther round than it).
+        gone = self.fingers.lost and e.stalled(self.cfg.door.stall_steps, self.cfg.door.stall_rad)
         if (self.cfg.door.finger_slip and self.pinched and self.fingers.closed_further
-                and ahead > self.cfg.door.slip_m / 2):
+                and (ahead > self.cfg.door.slip_m / 2 or gone)):
             return (f"handle slipped out of the pinch at {e.progress or 0.0:.2f} rad (fingers "
                     f"{self.fingers.settled_m * 1000:.1f} -> {self.read(FINGER_WIDTH) * 1000:.1f} mm)")
         return None
