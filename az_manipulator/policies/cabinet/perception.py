@@ -158,9 +158,10 @@ def axis_aligned_candidates(handle: HandleEstimate, handle_pts: np.ndarray, cfg:
     cross_axis = 3 - long_axis
     half_len = max(ey, ez) / 2
     middle = handle.centroid.copy()
-    grip = proud_grip(handle_pts, handle.face_x_m, long_axis, cfg)
-    if grip is not None:  # a grip on a flush mount: the candidates lie along the grip alone
-        lo_l, hi_l = np.percentile(grip[:, long_axis], [2, 98])
+    found = proud_grip(handle_pts, handle.face_x_m, long_axis, cfg)
+    grip = None
+    if found is not None:  # a grip on a flush mount: the candidates lie along the grip alone
+        grip, lo_l, hi_l = found
         middle[long_axis], half_len = (lo_l + hi_l) / 2, (hi_l - lo_l) / 2
     steps = [0.0]
     k = 1
@@ -207,20 +208,22 @@ def axis_aligned_candidates(handle: HandleEstimate, handle_pts: np.ndarray, cfg:
 MIN_GRIP_POINTS = 20  # fewer points standing off the face: no grip told apart from its mount
 
 
-def proud_grip(handle_pts: np.ndarray, face_x: float, long_axis: int, cfg: GraspParams) -> np.ndarray | None:
+def proud_grip(handle_pts: np.ndarray, face_x: float, long_axis: int,
+               cfg: GraspParams) -> tuple[np.ndarray, float, float] | None:
     """The handle points standing ``grip_standoff_m`` or more off the face, where they cover a
     stretch of the long axis ``along_step_m`` shorter than all of them: a grip on a mount plate
     flush with the door (a real refrigerator's 16 cm grip on a 46 cm plate, 4 mm proud: the
-    candidates, centred on the whole, closed on the plate's edges). None: no such mount (every
-    procedural handle), the whole handle is the grip."""
+    candidates, centred on the whole, closed on the plate's edges). (grip points, and their 2nd and
+    98th percentiles along the long axis), or None: no such mount (every procedural handle), the
+    whole handle is the grip."""
     if cfg.grip_standoff_m is None:
         return None
     grip = handle_pts[handle_pts[:, 0] < face_x - cfg.grip_standoff_m]
     if len(grip) < MIN_GRIP_POINTS:
         return None
     full = np.ptp(np.percentile(handle_pts[:, long_axis], [2, 98]))
-    part = np.ptp(np.percentile(grip[:, long_axis], [2, 98]))
-    return grip if full - part > cfg.along_step_m else None
+    lo, hi = np.percentile(grip[:, long_axis], [2, 98])
+    return (grip, float(lo), float(hi)) if full - (hi - lo) > cfg.along_step_m else None
 
 
 def mount_front(handle_pts: np.ndarray, face_x: float, centre: np.ndarray, closing: int,
