@@ -140,3 +140,15 @@ door:
   push_lead_rad: 0.10
   push: arc                   # behind the free edge, the hand follows an arc (whole-body IK)
   max_push_steps: 120
+  edge_grip: false            # (off: see docs/results, eighth round) a door just ajar taken by its free edge,
+                              # the fingers either side of the panel; a thin pinch only cracks it open
+  edge_min_gap_m: 0.065       # the edge 6.5 cm out: the open rear finger (30 + 15 mm behind the panel) clears
+                              # a frame behind the closed door; the hand-fits test checks the rest
+  edge_max_rad: 0.45          # (push_min_rad: from there the push branch)
+  edge_depth_m: 0.02          # pads (TCP -9 .. +9.5 mm) 11-29 mm in from the edge
+  edge_pregrasp_m: 0.05       # the fingertips 2 cm beyond the edge
+  edge_front_m: 0.09          # 5 cm clear of the rear finger (at 5 cm it struck the door's front)
+  edge_lead_rad: 0.25
+  thin_pinch_m: 0.014         # a 10 mm bar: ~5 N a finger, slipped at 0.02-0.2 rad at every pace tried
+  crack_gap_m: 0.075
+  crack_speed_rad_s: 0.4

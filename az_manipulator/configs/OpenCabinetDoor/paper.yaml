@@ -35,3 +35,4 @@ door:
   push: base                  # the seed: pry with the base, arm frozen
   arc_arm_only_rad: 0.0       # (arc only; the seed swings with the base)
   limit_needs_reach: false    # the seed's stall test
+  edge_grip: false            # the seed only pried a door past its ajar angle

@@ -142,9 +142,9 @@ class CabinetMotion(CabinetBehaviour, MotionBehaviour):
 
     def reach_cmd(self, p_W, R_WG, fingers: str = "open", axis_only: bool = False, loose: float = 1.0,
                   arm_only: bool = False, yaw: bool | None = None,
-                  free_about: np.ndarray | None = None) -> MotionCommand:
+                  free_about: np.ndarray | None = None, pos_tol: float | None = None) -> MotionCommand:
         options = {"movable": self.movable(arm_only, yaw)}
-        return MotionCommand(self.name, (self.target(p_W, R_WG, axis_only, loose, free_about=free_about),), None,
+        return MotionCommand(self.name, (self.target(p_W, R_WG, axis_only, loose, pos_tol, free_about),), None,
                              {SIDE: fingers}, options)
 
     def hold_cmd(self, q: np.ndarray, fingers: str) -> MotionCommand:

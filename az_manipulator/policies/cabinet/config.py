@@ -195,6 +195,23 @@ class DoorParams:
     push: Literal["base", "arc"]  # base: the base drives along the arc's tangent, arm frozen (the seed's
     # pry); arc: the hand follows an arc about the hinge
     max_push_steps: int
+    # an edge grip (after letting go of a door just ajar): the fingers either side of the free edge
+    edge_grip: bool  # a door ajar less than push_min_rad is taken by its free edge: the fingers either
+    # side of the panel, so the pull presses the panel on the rear finger (no friction needed)
+    edge_min_gap_m: float  # ... once the free edge stands this far out of the closed front (width x
+    # sin angle): the rear finger (15 mm thick) passes in front of what lies behind the closed door
+    edge_max_rad: float  # the edge grip is tried below this door angle (beyond it, the push from behind)
+    edge_depth_m: float  # TCP this far in from the free edge, along the panel
+    edge_pregrasp_m: float  # the pre-grasp this far beyond the grasp, along the panel (a handle's 10 cm
+    # left the arm, reaching out sideways and pointing back along the panel, no posture)
+    edge_front_m: float  # on the way, first this far in front of the door's front (the open rear
+    # finger reaches 55 mm across the closing line)
+    edge_lead_rad: float  # the swing on the edge: the target this far ahead of the hand (a hook: the
+    # rear finger's drive gives way ~3 cm before its joint limit holds)
+    thin_pinch_m: float  # a pinch narrower than this (its finger drives squeeze ~1000 N/m x half the
+    # width) only cracks the door open: to crack_gap_m, the arm alone, then the edge grip takes it
+    crack_gap_m: float  # the free edge this far out: let go (a margin over edge_min_gap_m)
+    crack_speed_rad_s: float  # the crack's angle rate at most
 
 
 @dataclass

@@ -82,7 +82,8 @@ class CabinetEpisode:
         self.choice: GraspChoice | None = None  # PreGrasp / Grasp: the candidate and its roll
         self.X_WG_grasp: tuple[np.ndarray, np.ndarray] | None = None  # Grasp: (p_W, R_WG) it went for
         self.base_plan: np.ndarray | None = None  # PreGrasp: joint target whose base the Grasp keeps
-        self.push: PushPlan | None = None  # GoRoundEdge -> ReachBehindDoor -> PushDoor
+        self.push: PushPlan | None = None  # GoRoundEdge -> ReachBehindDoor -> PushDoor (or the edge grip)
+        self.edge_grips = 0  # edge grips begun this episode (GoToEdge)
 
     # ------------------------------------------------------------------ per step
     def update(self, handle_pts: np.ndarray, link_pts: np.ndarray) -> None:

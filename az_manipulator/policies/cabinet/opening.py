@@ -193,3 +193,34 @@ class PushGeometry:
         a, b = self.at(self.contact, angle), self.at(self.contact, angle + TANGENT_EPS_RAD)
         t = (b - a)[:2]
         return t / np.linalg.norm(t)
+
+
+class EdgeGripGeometry(PushGeometry):
+    """The open fingers either side of an ajar door's free edge, in the frame of
+    :class:`PushGeometry`: ``contact`` the grasp, ``out`` its pre-grasp ``back_m`` beyond it along
+    the panel. The hand points along the panel towards the hinge, its fingers closing across the
+    panel's thickness. Pulled open, the panel presses on the rear finger, whose drive gives way
+    only up to its joint's limit: a hook on the edge, where a pinch on a thin bar holds by
+    friction alone."""
+
+    def __init__(self, h: Hinge, handle_p: np.ndarray, d: DoorParams, back_m: float):
+        super().__init__(h, handle_p, d)
+        front = h.x_m - d.panel_thickness_m
+        middle = front + d.panel_thickness_m / 2  # the panel's mid-plane (closed)
+        if h.vertical:
+            def point(x: float, r: float) -> np.ndarray:
+                return np.array([x, h.y_m + h.open_sign * r, float(handle_p[2])])
+            inward = np.array([0.0, -h.open_sign, 0.0])
+        else:
+            def point(x: float, r: float) -> np.ndarray:
+                return np.array([x, float(handle_p[1]), h.z_m - h.open_sign * r])
+            inward = np.array([0.0, 0.0, h.open_sign])
+        self.contact = point(middle, h.width_m - d.edge_depth_m)
+        self.out = point(middle, h.width_m - d.edge_depth_m + back_m)
+        self.side = point(front - d.edge_front_m, h.width_m - d.edge_depth_m + back_m)  # in front of the door first
+        self.R_WG_closed = grasp_rotation(inward, np.array([1.0, 0.0, 0.0]), None)
+
+
+def edge_gap_m(hinge: Hinge, angle: float) -> float:
+    """How far the free edge stands out of the closed front at ``angle`` (rad)."""
+    return float(hinge.width_m * np.sin(min(max(angle, 0.0), np.pi / 2)))

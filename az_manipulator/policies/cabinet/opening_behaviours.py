@@ -15,13 +15,14 @@ import numpy as np
 from az_manipulator.behavior.behaviours import ConditionBehaviour
 from az_manipulator.behavior.leaves import MotionCommand
 from az_manipulator.planar import turn_between
-from az_manipulator.policies.cabinet.behaviours import (FINGER_WIDTH, FINGERS_STILL_M, IK_RESULT, CabinetBehaviour,
-                                                        CabinetMotion, IkFailureStreak)
+from az_manipulator.policies.cabinet.behaviours import (FINGER_WIDTH, FINGERS_STILL_M, IK_RESULT, TCP_SPEED,
+                                                        CabinetBehaviour, CabinetMotion, CloseGripper, IkFailureStreak)
+from az_manipulator.policies.cabinet.clearance import points_in_hand
 from az_manipulator.policies.cabinet.config import DoorParams
 from az_manipulator.policies.cabinet.episode import PushPlan
-from az_manipulator.policies.cabinet.opening import (PushGeometry, bearing_about_hinge, hinge_rotation,
-                                                     radius_from_hinge, rotate_about_hinge)
-from az_manipulator.robot_geometry import BASE_XY
+from az_manipulator.policies.cabinet.opening import (EdgeGripGeometry, PushGeometry, bearing_about_hinge, edge_gap_m,
+                                                     hinge_rotation, radius_from_hinge, rotate_about_hinge)
+from az_manipulator.robot_geometry import BASE_XY, OPEN_FINGER_WIDTH_M
 
 
 PINCH_CLOSED_FURTHER_M = 0.004  # a pinch's fingers closed this much past where they stopped: the part slid out
@@ -252,10 +253,13 @@ class SwingDoor(OpeningMotion):
 
     WHAT = "swing"
 
-    def __init__(self, name, board, robot, cfg, until_rad: float):
+    def __init__(self, name, board, robot, cfg, until_rad: float, by_edge: bool = False):
+        """``by_edge``: the hand holds the door's free edge (:class:`GoToEdge`, :class:`ReachEdge`),
+        not its handle."""
         d = cfg.door
         super().__init__(name, board, robot, cfg, d.max_pull_steps, d.min_open_rad, d.stall_steps, d.stall_rad)
-        self.until_rad = until_rad
+        self.until_rad, self.by_edge = until_rad, by_edge
+        self.cracking = False  # a thin pinch that only cracks the door open for the edge grip
         self.theta0 = self.bearing0 = 0.0  # door angle and hand bearing about the hinge at the start
         self.q0 = self.R_WG_closed = None
         self.s_m = self.cmd_rad = 0.0
@@ -270,10 +274,17 @@ class SwingDoor(OpeningMotion):
         grasp = e.X_WG_grasp
         R_WG = grasp[1] if grasp else X[:3, :3]
         # A pinch (fingers stopped on the part, and no knob behind them) holds by friction only.
-        self.pinched = self.fingers_on_part(self.read(FINGER_WIDTH))
+        width = self.read(FINGER_WIDTH)
+        self.pinched = not self.by_edge and self.fingers_on_part(width)
+        across = self.part_width_m()
+        self.cracking = (self.pinched and d.edge_grip and across is not None and across < d.thin_pinch_m
+                         and edge_grip_allowed(e, self.cfg, crack_angle(e.hinge, d.crack_gap_m)))
         self.fingers = FingerWatch()
         self.speed_rad_s, self.lead_rad = pinch_pace(d, radius_from_hinge(X[:3, 3], e.hinge)) if self.pinched else \
-            (d.pull_speed_rad_s, d.lead_rad)
+            (d.pull_speed_rad_s, d.edge_lead_rad if self.by_edge else d.lead_rad)
+        if self.cracking:
+            self.lead_rad *= min(d.crack_speed_rad_s / self.speed_rad_s, 1.0)  # the same lead in time
+            self.speed_rad_s = min(self.speed_rad_s, d.crack_speed_rad_s)
         self.bearing0 = bearing_about_hinge(X[:3, 3], e.hinge)
         self.q0, self.s_m, self.cmd_rad = self.held_target(), 0.0, self.theta0
         self.R_WG_closed = hinge_rotation(e.hinge, -self.theta0) @ R_WG
@@ -285,6 +296,33 @@ class SwingDoor(OpeningMotion):
     def goal_reached(self) -> bool:
         p = self.progress()
         return p is not None and p >= self.until_rad
+
+    def part_width_m(self) -> float | None:
+        """The handle's seen extent across the chosen grasp's closing line (y or z of the closed
+        front), or None. (The fingers may still be closing when the swing starts.)"""
+        e = self.episode
+        c = e.choice
+        if e.handle is None or c is None or c.candidate is None:
+            return None
+        axis = np.abs(np.asarray(c.candidate.closing_axis, float))
+        return e.handle.extent_y_m if axis[1] >= axis[2] else e.handle.extent_z_m
+
+    def holding(self) -> bool:
+        """On the edge: the fingers stopped on the panel (shut, it is out of them)."""
+        if self.by_edge:
+            return self.read(FINGER_WIDTH) >= self.cfg.motion.min_hold_width_m
+        return super().holding()
+
+    def cracked(self) -> str | None:
+        """A cracking pinch has the free edge ``crack_gap_m`` out: it hands the door over."""
+        e = self.episode
+        if not self.cracking or e.progress is None or edge_gap_m(e.hinge, e.progress) < self.cfg.door.crack_gap_m:
+            return None
+        return (f"a thin pinch ({self.fingers.settled_m * 1000 if self.fingers.settled_m else 0.0:.1f} mm) "
+                f"cracked the door open to {e.progress:.2f} rad: the edge grip takes it")
+
+    def failure(self) -> str | None:
+        return self.cracked() or super().failure()
 
     def ahead_m(self) -> float:
         """How far (arc length at the door's width) the hand has gone round beyond the door."""
@@ -299,6 +337,8 @@ class SwingDoor(OpeningMotion):
         its range, and an edge pull's fingers closed 66 -> 12 mm at 0.77 of it, and the tree took
         both for open)."""
         d = self.cfg.door
+        if self.by_edge:  # the rear finger gives way up to its limit (~3 cm of lead): only the fingers tell
+            return d.limit_needs_grip and not self.holding()
         return d.limit_needs_grip and (self.ahead_m() > d.slip_m / 2 or (self.pinched and self.fingers.lost))
 
     def slipped(self) -> str | None:
@@ -346,11 +386,15 @@ class SwingDoorArc(_LedByIk, SwingDoor):
 
     def start(self) -> None:
         super().start()
-        self.arm_only = self.cfg.door.arc_arm_only_rad > 0  # this swing still moves the arm alone
+        # This swing still moves the arm alone (a crack: the base's jolt pulled thin pinches off).
+        self.arm_only = self.cfg.door.arc_arm_only_rad > 0 or self.cracking
+        self.arm_only_until = np.inf if self.cracking else self.cfg.door.arc_arm_only_rad
         self.asked_arm_only = False  # the last command was an arm-only one
         self.free_about = axis_along_hinge(self.R_WG_closed, self.episode.hinge)
 
     def command(self) -> MotionCommand:
+        if self.cracking and self.fingers.settled_m is None:
+            return self.hold_cmd(self.q0, "close")  # a thin part: pull only once the pads are on it
         h = self.episode.hinge
         theta = self.hand_angle()
         door = self.episode.progress if self.episode.progress is not None else theta
@@ -366,9 +410,11 @@ class SwingDoorArc(_LedByIk, SwingDoor):
         result = self.read(IK_RESULT)
         if self.asked_arm_only and result is not None and not result.success:
             self.arm_only = False  # out of the arm's reach: the whole body from now on
-        self.asked_arm_only = self.arm_only and door < self.cfg.door.arc_arm_only_rad
+        self.asked_arm_only = self.arm_only and door < self.arm_only_until
+        # A crack's lead is shorter than the swing's 2 cm tolerance: the arm would not move.
+        tol = self.cfg.motion.grasp_pos_tol_m if self.cracking else None
         return self.reach_cmd(p_W, R_WG, "close", loose=2.0, yaw=self.cfg.door.arc_yaw_free,
-                              arm_only=self.asked_arm_only, free_about=self.free_about)
+                              arm_only=self.asked_arm_only, free_about=self.free_about, pos_tol=tol)
 
 
 class SwingDoorByBase(SwingDoor):
@@ -434,6 +480,76 @@ class ReachBehindDoor(CabinetMotion):
 
     def command(self) -> MotionCommand:
         return self.reach_cmd(*self.step_toward(self.episode.push.carrot, *self.goal()), "close")
+
+
+# ====================================================================== door, by its free edge
+class GoToEdge(CabinetMotion):
+    """Plan an edge grip (:class:`EdgeGripGeometry`, on :attr:`CabinetEpisode.push`) at the door's
+    angle now and go there by small Cartesian steps of the whole body: in front of the door beyond
+    its free edge, then beside the edge in the panel's plane, the hand turning to point along the
+    panel, fingers open. (A joint-space move to the pre-grasp, as a handle's, knocked the door shut;
+    the arm alone from where the crack left the base could not reach beside the edge.)"""
+
+    def __init__(self, name, board, robot, cfg):
+        super().__init__(name, board, robot, cfg, cfg.door.max_push_steps // 2)
+
+    def start(self) -> None:
+        e = self.episode
+        geo = EdgeGripGeometry(e.hinge, e.handle_p, self.cfg.door, self.cfg.door.edge_pregrasp_m)
+        theta0 = e.progress or 0.0
+        e.push = PushPlan(geo, theta0, geo.rotation(theta0, self.X_WG()[:3, :3]), [geo.side, geo.out])
+        e.edge_grips += 1
+        e.X_WG_grasp = (geo.at(geo.contact, theta0), e.push.R_WG.copy())
+
+    def goal(self) -> tuple[np.ndarray, np.ndarray]:
+        plan = self.episode.push
+        return plan.geometry.at(plan.waypoints[plan.waypoint], plan.theta0_rad), plan.R_WG
+
+    def done(self) -> bool:
+        plan = self.episode.push
+        # Settled too: a base still coasting strays the hand across the panel on the reach in.
+        return (plan.waypoint == len(plan.waypoints) - 1 and self.reached(*self.goal())
+                and self.read(TCP_SPEED) <= self.cfg.motion.settled_speed_m_s)
+
+    def command(self) -> MotionCommand:
+        plan = self.episode.push
+        p_W, R_WG = self.goal()
+        if self.reached(p_W, R_WG, scale=2.0) and plan.waypoint < len(plan.waypoints) - 1:
+            plan.waypoint += 1
+            p_W, R_WG = self.goal()
+        return self.reach_cmd(*self.step_toward(plan.carrot, p_W, R_WG), "open")
+
+
+class ReachEdge(CabinetMotion):
+    """From beside the free edge along the panel to the edge grip, the open fingers either side
+    of the panel, at a grasp's pace and to its tolerance."""
+
+    def __init__(self, name, board, robot, cfg):
+        super().__init__(name, board, robot, cfg, cfg.door.max_push_steps // 3)
+        self.step_m = cfg.motion.approach_speed_m_s * robot.dt_s
+        self.s_m = 0.0  # how far along the approach the target has gone
+
+    def start(self) -> None:
+        self.s_m = 0.0
+
+    def done(self) -> bool:
+        p_W, R_WG = self.episode.X_WG_grasp
+        return (self.s_m >= self.cfg.door.edge_pregrasp_m
+                and self.reached(p_W, R_WG, pos_m=2 * self.cfg.motion.grasp_pos_tol_m))
+
+    def command(self) -> MotionCommand:
+        p_W, R_WG = self.episode.X_WG_grasp
+        back = self.cfg.door.edge_pregrasp_m
+        self.s_m = min(self.s_m + self.step_m, back)
+        waypoint = p_W - R_WG[:, 2] * (back - self.s_m)
+        return self.reach_cmd(waypoint, R_WG, "open", pos_tol=self.cfg.motion.grasp_pos_tol_m)
+
+
+class CloseOnEdge(CloseGripper):
+    """Close the fingers on the door's edge; failed when they shut on nothing (the edge missed)."""
+
+    def holding(self) -> bool:
+        return self.read(FINGER_WIDTH) >= self.cfg.motion.min_hold_width_m
 
 
 class PushDoor(OpeningMotion):
@@ -507,6 +623,43 @@ class DoorAjar(CabinetBehaviour, ConditionBehaviour):
 
     def holds(self) -> bool:
         return (self.episode.progress or 0.0) >= self.cfg.door.push_min_rad
+
+
+EDGE_GRIPS_PER_EPISODE = 2  # an edge grip that failed twice will not hold this door
+
+
+def crack_angle(hinge, gap_m: float) -> float:
+    """The door angle at which its free edge stands ``gap_m`` out of the closed front."""
+    return float(np.arcsin(min(gap_m / max(hinge.width_m, 1e-6), 1.0)))
+
+
+def edge_grip_allowed(e, cfg, angle: float) -> bool:
+    """An edge grip may be tried at door ``angle``: on in the config, tried fewer than
+    ``EDGE_GRIPS_PER_EPISODE`` times, and the hand fits there: no more than the hand-fits test's
+    ``max_points`` of the geometry seen round the handle (a neighbouring door, a frame beyond the
+    free edge) inside the hand, beyond the edge or at the grasp."""
+    d, c = cfg.door, cfg.grasp.clearance
+    if not d.edge_grip or e.hinge is None or e.handle_p is None or e.edge_grips >= EDGE_GRIPS_PER_EPISODE:
+        return False
+    geo = EdgeGripGeometry(e.hinge, e.handle_p, d, d.edge_pregrasp_m)
+    R = hinge_rotation(e.hinge, angle) @ geo.R_WG_closed  # the hand's boxes are symmetric under its roll
+    pts = e.obstacles.points
+    return all(points_in_hand(pts, geo.at(p, angle), R, OPEN_FINGER_WIDTH_M, c.margin_m) <= c.max_points
+               for p in (geo.out, geo.contact))
+
+
+class DoorCracked(CabinetBehaviour, ConditionBehaviour):
+    """Ajar enough for an edge grip (``edge_min_gap_m``), less than ``edge_max_rad``, and the hand fits."""
+
+    def __init__(self, name, board, cfg):
+        self.cfg = cfg
+        super().__init__(name, board)
+
+    def holds(self) -> bool:
+        e, d = self.episode, self.cfg.door
+        angle = e.progress or 0.0
+        return (e.hinge is not None and angle < d.edge_max_rad and edge_gap_m(e.hinge, angle) >= d.edge_min_gap_m
+                and edge_grip_allowed(e, self.cfg, angle))
 
 
 class DoorOpen(CabinetBehaviour, ConditionBehaviour):

@@ -21,8 +21,9 @@ from az_manipulator.behavior.retry import RetryWithNextGrasp
 from az_manipulator.policies.cabinet.behaviours import (CabinetRobot, CloseGripper, FindHandle, Grasp, HoldStill,
                                                         LookCloser, PreGrasp, let_go)
 from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
-from az_manipulator.policies.cabinet.opening_behaviours import (PULL_DRAWER, PUSH_DOOR, SWING_DOOR, DoorAjar,
-                                                                DoorOpen, GoRoundEdge, ReachBehindDoor)
+from az_manipulator.policies.cabinet.opening_behaviours import (PULL_DRAWER, PUSH_DOOR, SWING_DOOR, CloseOnEdge,
+                                                                DoorAjar, DoorCracked, DoorOpen, GoRoundEdge,
+                                                                GoToEdge, ReachBehindDoor, ReachEdge)
 
 Sequence = py_trees.composites.Sequence
 Selector = py_trees.composites.Selector
@@ -70,6 +71,16 @@ def push_open(board, robot, cfg, suffix: str = "") -> py_trees.behaviour.Behavio
         PUSH_DOOR[cfg.door.push](f"PushDoor{suffix}", board, robot, cfg)])
 
 
+def edge_branch(board, robot, cfg) -> py_trees.behaviour.Behaviour:
+    """A door just ajar (a thin pinch cracked it, or slipped off it): let go, take the free edge
+    between the fingers from beyond it and swing the door on the edge."""
+    return Sequence("EdgeBranch", memory=True, children=[
+        DoorCracked("DoorCracked", board, cfg), let_go(board, robot, cfg, "ToEdge"),
+        GoToEdge("GoToEdge", board, robot, cfg), ReachEdge("ReachEdge", board, robot, cfg),
+        CloseOnEdge("CloseOnEdge", board, robot, cfg),
+        SWING_DOOR[cfg.door.swing]("SwingByEdge", board, robot, cfg, cfg.door.goal_rad, by_edge=True)])
+
+
 def door_tree(board: FeatureBoard, robot: CabinetRobot, cfg: CabinetPolicyConfig) -> py_trees.behaviour.Behaviour:
     d = cfg.door
     seed_swing = d.swing == "base"  # the seed: swing until ajar, then always let go and pry it further
@@ -79,7 +90,11 @@ def door_tree(board: FeatureBoard, robot: CabinetRobot, cfg: CabinetPolicyConfig
         grasp_and_swing += [let_go(board, robot, cfg, "ToPry"), push_open(board, robot, cfg, "Pry")]
     push_branch = Sequence("PushBranch", memory=True, children=[
         DoorAjar("DoorAjar", board, cfg), let_go(board, robot, cfg, "ToPush"), push_open(board, robot, cfg)])
-    open_door = Selector("OpenDoor", memory=True, children=[
-        DoorOpen("DoorOpen", board, cfg), push_branch, Sequence("GraspAndSwing", memory=True, children=grasp_and_swing)])
+    branches = [DoorOpen("DoorOpen", board, cfg)]
+    if d.edge_grip and not seed_swing:  # where its condition holds, before the push
+        branches.append(edge_branch(board, robot, cfg))
+    branches.append(push_branch)
+    open_door = Selector("OpenDoor", memory=True, children=branches + [
+        Sequence("GraspAndSwing", memory=True, children=grasp_and_swing)])
     tries = RetryWithNextGrasp("TryOpen", open_door, board, cfg.tree.max_attempts)
     return _root("OpenCabinetDoor", [_find(board, robot, cfg), tries] + _finish(board, robot, cfg), board, robot, cfg)

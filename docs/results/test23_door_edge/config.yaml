@@ -1,0 +1,3 @@
+base: default
+door:
+  edge_grip: true
