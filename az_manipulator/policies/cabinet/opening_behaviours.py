@@ -439,6 +439,8 @@ class GoRoundEdge(CabinetMotion):
     """Go round the free edge of the ajar door (beside it, then beyond it). Starts the push plan
     (:attr:`CabinetEpisode.push`) the next two behaviours follow."""
 
+    FINGERS = "close"
+
     def __init__(self, name, board, robot, cfg):
         super().__init__(name, board, robot, cfg, cfg.door.max_push_steps // 2)
 
@@ -462,7 +464,7 @@ class GoRoundEdge(CabinetMotion):
         if self.reached(p_W, R_WG, scale=2.0) and plan.waypoint < len(plan.waypoints) - 1:
             plan.waypoint += 1
             p_W, R_WG = self.goal()
-        return self.reach_cmd(*self.step_toward(plan.carrot, p_W, R_WG), "close")
+        return self.reach_cmd(*self.step_toward(plan.carrot, p_W, R_WG), self.FINGERS)
 
 
 class ReachBehindDoor(CabinetMotion):
@@ -483,15 +485,14 @@ class ReachBehindDoor(CabinetMotion):
 
 
 # ====================================================================== door, by its free edge
-class GoToEdge(CabinetMotion):
+class GoToEdge(GoRoundEdge):
     """Plan an edge grip (:class:`EdgeGripGeometry`, on :attr:`CabinetEpisode.push`) at the door's
-    angle now and go there by small Cartesian steps of the whole body: in front of the door beyond
-    its free edge, then beside the edge in the panel's plane, the hand turning to point along the
-    panel, fingers open. (A joint-space move to the pre-grasp, as a handle's, knocked the door shut;
-    the arm alone from where the crack left the base could not reach beside the edge.)"""
+    angle now and go there as :class:`GoRoundEdge` goes round the edge, fingers open: in front of
+    the door beyond its free edge, then beside the edge in the panel's plane, the hand turning to
+    point along the panel. (A joint-space move to the pre-grasp, as a handle's, knocked the door
+    shut; the arm alone from where the crack left the base could not reach beside the edge.)"""
 
-    def __init__(self, name, board, robot, cfg):
-        super().__init__(name, board, robot, cfg, cfg.door.max_push_steps // 2)
+    FINGERS = "open"
 
     def start(self) -> None:
         e = self.episode
@@ -501,23 +502,11 @@ class GoToEdge(CabinetMotion):
         e.edge_grips += 1
         e.X_WG_grasp = (geo.at(geo.contact, theta0), e.push.R_WG.copy())
 
-    def goal(self) -> tuple[np.ndarray, np.ndarray]:
-        plan = self.episode.push
-        return plan.geometry.at(plan.waypoints[plan.waypoint], plan.theta0_rad), plan.R_WG
-
     def done(self) -> bool:
         plan = self.episode.push
         # Settled too: a base still coasting strays the hand across the panel on the reach in.
         return (plan.waypoint == len(plan.waypoints) - 1 and self.reached(*self.goal())
                 and self.read(TCP_SPEED) <= self.cfg.motion.settled_speed_m_s)
-
-    def command(self) -> MotionCommand:
-        plan = self.episode.push
-        p_W, R_WG = self.goal()
-        if self.reached(p_W, R_WG, scale=2.0) and plan.waypoint < len(plan.waypoints) - 1:
-            plan.waypoint += 1
-            p_W, R_WG = self.goal()
-        return self.reach_cmd(*self.step_toward(plan.carrot, p_W, R_WG), "open")
 
 
 class ReachEdge(CabinetMotion):
