@@ -11,7 +11,7 @@ from az_manipulator.policies.cabinet.behaviours import FINGER_WIDTH, Q, TCP
 from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
 from az_manipulator.policies.cabinet.episode import EPISODE_KEY, CabinetEpisode, GraspChoice
 from az_manipulator.policies.cabinet.opening_behaviours import (EDGE_GRIPS_PER_EPISODE, DoorCracked, SwingDoorArc,
-                                                                crack_angle, edge_grip_allowed)
+                                                                edge_grip_allowed)
 from az_manipulator.policies.cabinet.tree import door_tree
 
 DOOR = "OpenCabinetDoor"
@@ -46,7 +46,7 @@ def test_the_fingers_go_either_side_of_the_free_edge_pointing_along_the_panel():
 
 
 def test_the_free_edge_gap_and_the_angle_that_opens_it():
-    a = crack_angle(HINGE, 0.07)
+    a = O.gap_angle(HINGE, 0.07)
     assert O.edge_gap_m(HINGE, a) == pytest.approx(0.07)
     assert a == pytest.approx(np.arcsin(0.07 / 0.55))
     assert O.edge_gap_m(HINGE, -0.1) == 0.0 and O.edge_gap_m(HINGE, 2.5) == pytest.approx(0.55)
@@ -88,7 +88,7 @@ def neighbour_front(y0: float, y1: float) -> np.ndarray:
 
 def test_the_hand_fits_at_the_edge_only_where_nothing_stands_beyond_it():
     cfg = door_cfg(edge_grip=True)
-    angle = crack_angle(HINGE, cfg.door.crack_gap_m)
+    angle = O.gap_angle(HINGE, cfg.door.crack_gap_m)
     _, free = episode_on_board(cfg)
     assert edge_grip_allowed(free, cfg, angle)
     _, double = episode_on_board(cfg, obstacles=neighbour_front(-0.45, -0.26))  # a second door beside it
@@ -104,9 +104,9 @@ def test_door_cracked_needs_the_edge_out_and_less_than_the_push_angle():
     board, e = episode_on_board(cfg)
     cond = DoorCracked("DoorCracked", board, cfg)
     d = cfg.door
-    e.progress = crack_angle(HINGE, d.edge_min_gap_m) - 0.01
+    e.progress = O.gap_angle(HINGE, d.edge_min_gap_m) - 0.01
     assert not cond.holds()
-    e.progress = crack_angle(HINGE, d.edge_min_gap_m) + 0.01
+    e.progress = O.gap_angle(HINGE, d.edge_min_gap_m) + 0.01
     assert cond.holds()
     e.progress = d.edge_max_rad + 0.01  # the push branch's
     assert not cond.holds()
@@ -136,9 +136,9 @@ def test_a_crack_waits_for_the_pads_then_hands_the_door_over_once_the_edge_is_ou
         board.set(FINGER_WIDTH, width)
         swing.fingers.see(width)
     assert swing.fingers.settled_m == pytest.approx(0.0101)
-    e.progress = crack_angle(HINGE, cfg.door.crack_gap_m) - 0.01
+    e.progress = O.gap_angle(HINGE, cfg.door.crack_gap_m) - 0.01
     assert swing.cracked() is None
-    e.progress = crack_angle(HINGE, cfg.door.crack_gap_m) + 0.01
+    e.progress = O.gap_angle(HINGE, cfg.door.crack_gap_m) + 0.01
     reason = swing.failure()
     assert reason is not None and "edge grip takes it" in reason and "10.1 mm" in reason
 

@@ -107,8 +107,10 @@ class CabinetBehaviour:
     def holding(self) -> bool:
         """Pinch: the fingers stopped on the part. A hook closes fully behind a bar, so the
         width tells nothing there; slips show as the hand outrunning the link instead."""
-        if self.cfg.grasp.style == "hook":
-            return True
+        return self.cfg.grasp.style == "hook" or self.fingers_on_something()
+
+    def fingers_on_something(self) -> bool:
+        """The fingers stopped apart: on a part, not shut on nothing."""
         return self.read(FINGER_WIDTH) >= self.cfg.motion.min_hold_width_m
 
 

@@ -165,19 +165,26 @@ class PushGeometry:
         ``d``: the door's parameters."""
         self.hinge = h
         front = h.x_m - d.panel_thickness_m
-        if h.vertical:  # the free edge lies at y = hinge + open_sign * width; pushed at the handle's height
-            def point(x: float, r: float) -> np.ndarray:  # x, and r from the hinge along the closed panel
-                return np.array([x, h.y_m + h.open_sign * r, float(handle_p[2])])
-            # The hand points along the panel towards the hinge, its wide side upright (fits the gap).
-            inward, along = np.array([0.0, -h.open_sign, 0.0]), np.array([0.0, 0.0, 1.0])
-        else:  # the free edge lies at z = hinge - open_sign * width (a drop-front's above its hinge)
-            def point(x: float, r: float) -> np.ndarray:
-                return np.array([x, float(handle_p[1]), h.z_m - h.open_sign * r])
-            inward, along = np.array([0.0, 0.0, h.open_sign]), np.array([0.0, 1.0, 0.0])
+        point, inward, along = self.closed_frame(h, handle_p)
+        # The hand points along the panel towards the hinge, its wide side along the edge (fits the gap).
         self.side = point(front - d.push_out_m, h.width_m + d.push_out_m)
         self.out = point(h.x_m + d.push_offset_m, h.width_m + d.push_out_m)
         self.contact = point(h.x_m + d.push_offset_m, h.width_m - d.push_inset_m)
         self.R_WG_closed = grasp_rotation(inward, along, None)
+
+    @staticmethod
+    def closed_frame(h: Hinge, handle_p: np.ndarray):
+        """(point(x, r): the world point at depth ``x`` and ``r`` from the hinge along the closed
+        panel, level with the handle; the direction along the panel towards the hinge; the free
+        edge's direction)."""
+        if h.vertical:  # the free edge lies at y = hinge + open_sign * width, the handle's height kept
+            def point(x: float, r: float) -> np.ndarray:
+                return np.array([x, h.y_m + h.open_sign * r, float(handle_p[2])])
+            return point, np.array([0.0, -h.open_sign, 0.0]), np.array([0.0, 0.0, 1.0])
+
+        def point(x: float, r: float) -> np.ndarray:  # the free edge at z = hinge - open_sign * width
+            return np.array([x, float(handle_p[1]), h.z_m - h.open_sign * r])
+        return point, np.array([0.0, 0.0, h.open_sign]), np.array([0.0, 1.0, 0.0])
 
     def at(self, p: np.ndarray, angle: float) -> np.ndarray:
         return rotate_about_hinge(p, self.hinge, angle)
@@ -204,17 +211,10 @@ class EdgeGripGeometry(PushGeometry):
     friction alone."""
 
     def __init__(self, h: Hinge, handle_p: np.ndarray, d: DoorParams, back_m: float):
-        super().__init__(h, handle_p, d)
+        self.hinge = h
         front = h.x_m - d.panel_thickness_m
         middle = front + d.panel_thickness_m / 2  # the panel's mid-plane (closed)
-        if h.vertical:
-            def point(x: float, r: float) -> np.ndarray:
-                return np.array([x, h.y_m + h.open_sign * r, float(handle_p[2])])
-            inward = np.array([0.0, -h.open_sign, 0.0])
-        else:
-            def point(x: float, r: float) -> np.ndarray:
-                return np.array([x, float(handle_p[1]), h.z_m - h.open_sign * r])
-            inward = np.array([0.0, 0.0, h.open_sign])
+        point, inward, _ = self.closed_frame(h, handle_p)
         self.contact = point(middle, h.width_m - d.edge_depth_m)
         self.out = point(middle, h.width_m - d.edge_depth_m + back_m)
         self.side = point(front - d.edge_front_m, h.width_m - d.edge_depth_m + back_m)  # in front of the door first
@@ -224,3 +224,9 @@ class EdgeGripGeometry(PushGeometry):
 def edge_gap_m(hinge: Hinge, angle: float) -> float:
     """How far the free edge stands out of the closed front at ``angle`` (rad)."""
     return float(hinge.width_m * np.sin(min(max(angle, 0.0), np.pi / 2)))
+
+
+def gap_angle(hinge: Hinge, gap_m: float) -> float:
+    """The door angle at which its free edge stands ``gap_m`` out of the closed front
+    (:func:`edge_gap_m`'s inverse)."""
+    return float(np.arcsin(min(gap_m / max(hinge.width_m, 1e-6), 1.0)))

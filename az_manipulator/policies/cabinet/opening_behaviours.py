@@ -21,7 +21,7 @@ from az_manipulator.policies.cabinet.clearance import points_in_hand
 from az_manipulator.policies.cabinet.config import DoorParams
 from az_manipulator.policies.cabinet.episode import PushPlan
 from az_manipulator.policies.cabinet.opening import (EdgeGripGeometry, PushGeometry, bearing_about_hinge, edge_gap_m,
-                                                     hinge_rotation, radius_from_hinge, rotate_about_hinge)
+                                                     gap_angle, hinge_rotation, radius_from_hinge, rotate_about_hinge)
 from az_manipulator.robot_geometry import BASE_XY, OPEN_FINGER_WIDTH_M
 
 
@@ -278,7 +278,7 @@ class SwingDoor(OpeningMotion):
         self.pinched = not self.by_edge and self.fingers_on_part(width)
         across = self.part_width_m()
         self.cracking = (self.pinched and d.edge_grip and across is not None and across < d.thin_pinch_m
-                         and edge_grip_allowed(e, self.cfg, crack_angle(e.hinge, d.crack_gap_m)))
+                         and edge_grip_allowed(e, self.cfg, gap_angle(e.hinge, d.crack_gap_m)))
         self.fingers = FingerWatch()
         self.speed_rad_s, self.lead_rad = pinch_pace(d, radius_from_hinge(X[:3, 3], e.hinge)) if self.pinched else \
             (d.pull_speed_rad_s, d.edge_lead_rad if self.by_edge else d.lead_rad)
@@ -309,9 +309,7 @@ class SwingDoor(OpeningMotion):
 
     def holding(self) -> bool:
         """On the edge: the fingers stopped on the panel (shut, it is out of them)."""
-        if self.by_edge:
-            return self.read(FINGER_WIDTH) >= self.cfg.motion.min_hold_width_m
-        return super().holding()
+        return self.fingers_on_something() if self.by_edge else super().holding()
 
     def cracked(self) -> str | None:
         """A cracking pinch has the free edge ``crack_gap_m`` out: it hands the door over."""
@@ -538,7 +536,7 @@ class CloseOnEdge(CloseGripper):
     """Close the fingers on the door's edge; failed when they shut on nothing (the edge missed)."""
 
     def holding(self) -> bool:
-        return self.read(FINGER_WIDTH) >= self.cfg.motion.min_hold_width_m
+        return self.fingers_on_something()
 
 
 class PushDoor(OpeningMotion):
@@ -615,11 +613,6 @@ class DoorAjar(CabinetBehaviour, ConditionBehaviour):
 
 
 EDGE_GRIPS_PER_EPISODE = 2  # an edge grip that failed twice will not hold this door
-
-
-def crack_angle(hinge, gap_m: float) -> float:
-    """The door angle at which its free edge stands ``gap_m`` out of the closed front."""
-    return float(np.arcsin(min(gap_m / max(hinge.width_m, 1e-6), 1.0)))
 
 
 def edge_grip_allowed(e, cfg, angle: float) -> bool:
