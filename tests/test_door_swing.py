@@ -329,3 +329,19 @@ def test_an_attempt_keeps_to_the_antipodal_grasp_it_chose_while_the_cloud_re_ran
     e.grasps = [b, P.GraspCandidate(a.position, z, x, 0.3, "antipodal w10mm")]
     p4, _, _ = e.choose_grasp(0, np.eye(3))
     np.testing.assert_allclose(p4, b.position)
+
+
+@pytest.mark.parametrize("room_to_hook", [True, False])
+def test_a_grasp_turned_with_an_ajar_door_stays_a_pinch_or_a_hook(room_to_hook):
+    """Re-grasping a door left ajar, the candidates turn with it about the hinge; whether the
+    pads fit behind the part (hook or pinch: the swing's pace and slip tests) goes with them."""
+    e = CabinetEpisode(door_cfg(), "door")
+    e.hinge = O.Hinge(-0.25, 0.3, -1.0, 0.55)
+    g = P.GraspCandidate(np.array([-0.29, -0.2, 0.3]), np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0]),
+                         0.5, "bar", room_to_hook)
+    turned = e._rotate_grasp(g, 0.3)
+    assert turned.room_to_hook is room_to_hook
+    assert (turned.score, turned.label) == (0.5, "bar")
+    assert np.allclose(turned.position, O.rotate_about_hinge(g.position, e.hinge, 0.3))
+    assert np.allclose(turned.approach_axis, O.hinge_rotation(e.hinge, 0.3) @ g.approach_axis)
+    assert not np.allclose(turned.position, g.position)

@@ -9,7 +9,7 @@ Sim-free: built only from the challenge observation and forward kinematics.
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -189,8 +189,9 @@ class CabinetEpisode:
 
     def _rotate_grasp(self, g: P.GraspCandidate, angle: float) -> P.GraspCandidate:
         R = O.hinge_rotation(self.hinge, angle)
-        return P.GraspCandidate(O.rotate_about_hinge(g.position, self.hinge, angle), R @ g.closing_axis,
-                                R @ g.approach_axis, g.score, g.label)
+        # replace: the rest (the score, the label, whether the pads fit behind the part) stays.
+        return replace(g, position=O.rotate_about_hinge(g.position, self.hinge, angle),
+                       closing_axis=R @ g.closing_axis, approach_axis=R @ g.approach_axis)
 
     # ------------------------------------------------------------------ questions (no side effects)
     def references_ready(self) -> bool:
