@@ -254,3 +254,34 @@ def test_upright_check_without_the_ring_test_is_refused(tmp_path):
     cfg.write_text("base: default\nperception:\n  rim_min_sectors: 0\n")
     with pytest.raises(ValueError, match="upright_views"):
         MoveBucketConfig.load(str(cfg))
+
+
+@pytest.mark.parametrize("variant", ["default", "paper"])
+def test_a_hug_lets_go_with_each_hand_straight_out_from_the_wall(variant):
+    """Releasing a hug, the hands go straight out from the bucket's wall by the squeeze and a
+    margin, height and orientation kept (to the pre-hug joints, a real bucket's right hand swept
+    the wall and dragged it); the paper variant keeps the pre-hug joints."""
+    from az_manipulator.policies.bucket.episode import HoldPlan
+    from az_manipulator.robot_geometry import BOTH_ARMS
+    p = MoveBucketPolicy(ENV, config=variant)
+    p.reset()
+    q = np.r_[-1.1, -0.96, 1.33, 0.5, np.tile(np.r_[[0, 0.3, 0, -1.8, 0, 2.4, 0.78], 0.02, 0.02], 2)]
+    tcp = {s: p.kinematics.tcp_pose(q, s) for s in ("right", "left")}
+    centre = (tcp["right"][:2, 3] + tcp["left"][:2, 3]) / 2
+    p.board.set("q", q)
+    p.episode.tracker.view = BucketView(True, centre_xy=centre, rim_z=0.4, outer_radius_m=0.15)
+    pre_hug = q[BOTH_ARMS] + 0.2
+    p.episode.plan = HoldPlan("hug", q.copy(), q.copy(), "close", pre_hug.copy())
+    let_go = next(n for n in p.runner.root.iterate() if n.name == "LetGo")
+    let_go.start()
+    goal = let_go.goal
+    if variant == "paper":
+        assert np.allclose(goal[BOTH_ARMS], pre_hug)
+        return
+    out_m = p.cfg.hug.squeeze_m + p.cfg.release.retreat_clear_m
+    for s in ("right", "left"):
+        X = p.kinematics.tcp_pose(goal, s)
+        was = np.linalg.norm(tcp[s][:2, 3] - centre)
+        assert np.linalg.norm(X[:2, 3] - centre) == pytest.approx(was + out_m, abs=0.012)
+        assert X[2, 3] == pytest.approx(tcp[s][2, 3], abs=0.012)
+    assert not np.allclose(goal[BOTH_ARMS], pre_hug)

@@ -75,6 +75,9 @@ release:
   back_off_slow_gain_per_s: 3.0
   reached_m: 0.03
   open_arm_rad: 0.1
+  hug_retreat: straight        # each hand straight out from the wall, arm-only IK (to the pre-hug joints,
+                               # a real bucket's right hand swept its wall and dragged it 4 cm, then 6 more)
+  retreat_clear_m: 0.05
 done:
   tolerance_m: 0.2
   on_platform_tol_m: 0.04

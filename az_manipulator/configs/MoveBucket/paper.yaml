@@ -10,6 +10,8 @@ belief:
   held_reference: height_actuator  # the seed's: the rim rises with the body
 decision:
   hold: grasp_thin_rims       # thin rim -> grasp with both grippers, thick -> hug
+release:
+  hug_retreat: joints         # the seed opens the arms back to where they came from
 done:
   upright_views: 0            # the seed checks height and place only
   max_attempts: 1             # the paper has no re-grasp branch

@@ -306,15 +306,43 @@ class LetGo(BucketMotion):
     the hands above the rim. The bucket stays where it was put. (Which of the two follows the
     attempt's plan, made at run time; after a failed plan only the fingers are set.)"""
 
-    WRITES = (EPISODE_KEY,)
+    WRITES = (EPISODE_KEY, "ik_result")
 
     def start(self) -> None:
+        straight = self.straight_out() if self.plan.kind == "hug" and self.cfg.release.hug_retreat == "straight" \
+            else None
         self.bucket.let_go()
         t = self.robot.held_target()
-        if self.plan.kind == "hug" and self.plan.release_arms is not None:
+        if straight is not None:
+            t[BOTH_ARMS] = straight[BOTH_ARMS]
+        elif self.plan.kind == "hug" and self.plan.release_arms is not None:
             t[BOTH_ARMS] = self.plan.release_arms
         self.plan.fingers = "open" if self.plan.kind == "grasp" else "close"
         self.goal = t
+
+    def straight_out(self) -> np.ndarray | None:
+        """Joints with each hand moved straight out from the bucket's wall (horizontally, its
+        orientation kept) by the squeeze and ``release.retreat_clear_m``, the arms alone; None
+        where the bucket is not seen or the arms cannot (the pre-hug joints then, said in the
+        feedback)."""
+        v, q, kin = self.bucket.view, self.q, self.robot.kinematics
+        if v is None:
+            self.feedback_message = "straight retreat: bucket not seen; to the pre-hug joints"
+            return None
+        out_m = self.cfg.hug.squeeze_m + self.cfg.release.retreat_clear_m
+        targets = []
+        for side in ("right", "left"):
+            X = kin.tcp_pose(q, side)
+            away = X[:2, 3] - v.centre_xy
+            p = X[:3, 3].copy()
+            p[:2] += away / max(float(np.linalg.norm(away)), 1e-9) * out_m
+            targets.append(GripperTarget(side, p, X[:3, :3], self.cfg.hug.pos_tol_m, self.cfg.hug.rot_tol_rad))
+        result = kin.solve_ik(q, targets, movable=kin.joint_mask(base=False, yaw=False, height=False))
+        self.keys.set("ik_result", result, overwrite=True)
+        if not result.success:
+            self.feedback_message = f"straight retreat IK: {result.failure}; to the pre-hug joints"
+            return None
+        return result.q
 
     def raised_height(self) -> float:
         return min(self.goal[HEIGHT] + self.cfg.release.raise_m, HEIGHT_RANGE_M[1])

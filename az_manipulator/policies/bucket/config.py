@@ -116,6 +116,9 @@ class ReleaseParams:
     back_off_slow_gain_per_s: float
     reached_m: float
     open_arm_rad: float  # hug: arm joints within this of the pre-hug spacing: let go
+    hug_retreat: Literal["joints", "straight"]  # hug: let go to the pre-hug joints (the right hand swept
+    # the wall on a real bucket and dragged it 4 cm), or each hand straight out from the wall first
+    retreat_clear_m: float  # straight: the hands this far off the wall (beyond undoing the squeeze)
 
 
 @dataclass
