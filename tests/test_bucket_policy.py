@@ -276,8 +276,9 @@ def test_a_hug_lets_go_with_each_hand_straight_out_from_the_wall(variant):
     let_go.start()
     goal = let_go.goal
     if variant == "paper":
-        assert np.allclose(goal[BOTH_ARMS], pre_hug)
+        assert np.allclose(goal[BOTH_ARMS], pre_hug) and let_go.note is None
         return
+    assert let_go.note is None
     out_m = p.cfg.hug.squeeze_m + p.cfg.release.retreat_clear_m
     for s in ("right", "left"):
         X = p.kinematics.tcp_pose(goal, s)
@@ -285,3 +286,6 @@ def test_a_hug_lets_go_with_each_hand_straight_out_from_the_wall(variant):
         assert np.linalg.norm(X[:2, 3] - centre) == pytest.approx(was + out_m, abs=0.012)
         assert X[2, 3] == pytest.approx(tcp[s][2, 3], abs=0.012)
     assert not np.allclose(goal[BOTH_ARMS], pre_hug)
+    p.episode.tracker.view = None  # the bucket not seen: the pre-hug joints, and the feedback says why
+    let_go.start()
+    assert np.allclose(let_go.goal[BOTH_ARMS], pre_hug) and "bucket not seen" in let_go.note

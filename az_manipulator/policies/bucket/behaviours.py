@@ -309,25 +309,31 @@ class LetGo(BucketMotion):
     WRITES = (EPISODE_KEY, "ik_result")
 
     def start(self) -> None:
-        straight = self.straight_out() if self.plan.kind == "hug" and self.cfg.release.hug_retreat == "straight" \
-            else None
+        self.note = None  # why a straight retreat gave way to the pre-hug joints (kept in the feedback)
         self.bucket.let_go()
         t = self.robot.held_target()
-        if straight is not None:
-            t[BOTH_ARMS] = straight[BOTH_ARMS]
-        elif self.plan.kind == "hug" and self.plan.release_arms is not None:
-            t[BOTH_ARMS] = self.plan.release_arms
+        if self.plan.kind == "hug":
+            arms = self.straight_out() if self.cfg.release.hug_retreat == "straight" else None
+            arms = self.plan.release_arms if arms is None else arms
+            if arms is not None:
+                t[BOTH_ARMS] = arms
         self.plan.fingers = "open" if self.plan.kind == "grasp" else "close"
         self.goal = t
 
+    def update(self) -> Status:
+        status = super().update()
+        if self.note:
+            self.feedback_message = f"{self.feedback_message}; {self.note}"
+        return status
+
     def straight_out(self) -> np.ndarray | None:
-        """Joints with each hand moved straight out from the bucket's wall (horizontally, its
-        orientation kept) by the squeeze and ``release.retreat_clear_m``, the arms alone; None
-        where the bucket is not seen or the arms cannot (the pre-hug joints then, said in the
-        feedback)."""
+        """Both arms' joints (``BOTH_ARMS``) with each hand moved straight out from the bucket's
+        wall (horizontally, its orientation kept) by the squeeze and ``release.retreat_clear_m``,
+        the arms alone; None where the bucket is not seen or the arms cannot (the pre-hug joints
+        then, said in the feedback)."""
         v, q, kin = self.bucket.view, self.q, self.robot.kinematics
         if v is None:
-            self.feedback_message = "straight retreat: bucket not seen; to the pre-hug joints"
+            self.note = "straight retreat: bucket not seen; to the pre-hug joints"
             return None
         out_m = self.cfg.hug.squeeze_m + self.cfg.release.retreat_clear_m
         targets = []
@@ -340,9 +346,9 @@ class LetGo(BucketMotion):
         result = kin.solve_ik(q, targets, movable=kin.joint_mask(base=False, yaw=False, height=False))
         self.keys.set("ik_result", result, overwrite=True)
         if not result.success:
-            self.feedback_message = f"straight retreat IK: {result.failure}; to the pre-hug joints"
+            self.note = f"straight retreat IK: {result.failure}; to the pre-hug joints"
             return None
-        return result.q
+        return result.q[BOTH_ARMS]
 
     def raised_height(self) -> float:
         return min(self.goal[HEIGHT] + self.cfg.release.raise_m, HEIGHT_RANGE_M[1])
