@@ -7,7 +7,7 @@ import pytest
 from az_manipulator.behavior import FeatureBoard
 from az_manipulator.policies.cabinet import opening as O
 from az_manipulator.policies.cabinet import perception as P
-from az_manipulator.policies.cabinet.behaviours import FINGER_WIDTH, Q, TCP
+from az_manipulator.policies.cabinet.behaviours import FINGER_WIDTH, Q, TCP, ApproachRamp
 from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
 from az_manipulator.policies.cabinet.episode import EPISODE_KEY, CabinetEpisode, GraspChoice
 from az_manipulator.policies.cabinet.opening_behaviours import (EDGE_GRIPS_PER_EPISODE, DoorCracked, SwingDoorArc,
@@ -168,3 +168,16 @@ def test_the_edge_branch_is_in_the_tree_only_where_the_config_asks(variant, edge
     cfg = door_cfg(variant) if edge_grip is None else door_cfg(variant, edge_grip=edge_grip)
     tree = door_tree(FeatureBoard(), FakeRobot(), cfg)
     assert ("EdgeBranch" in branch_names(tree)) == expected
+
+
+def test_the_approach_ramp_goes_straight_in_a_step_a_tick_and_stops_on_the_pose():
+    R = np.eye(3)  # approach axis +z
+    p = np.array([0.5, 0.0, 1.0])
+    ramp = ApproachRamp(step_m=0.02, back_m=0.05)
+    points = [ramp.next(p, R) for _ in range(4)]
+    np.testing.assert_allclose([q[2] for q in points], [0.97, 0.99, 1.0, 1.0])
+    np.testing.assert_allclose([q[:2] for q in points], [p[:2]] * 4)
+    assert ramp.issued
+    ramp.reset()
+    assert not ramp.issued
+    np.testing.assert_allclose(ramp.next(p, R), [0.5, 0.0, 0.97])

@@ -366,6 +366,27 @@ class PreGrasp(CabinetMotion):
         return None
 
 
+class ApproachRamp:
+    """A waypoint that starts ``back_m`` behind a pose along its approach axis and advances
+    ``step_m`` a tick until it is on the pose: a straight-in approach at a bounded speed."""
+
+    def __init__(self, step_m: float, back_m: float):
+        self.step_m, self.back_m = step_m, back_m
+        self.s_m = 0.0  # how far along the approach the waypoint has gone
+
+    def reset(self) -> None:
+        self.s_m = 0.0
+
+    @property
+    def issued(self) -> bool:
+        """The whole approach has been issued (the waypoint is on the pose)."""
+        return self.s_m >= self.back_m
+
+    def next(self, p_W: np.ndarray, R_WG: np.ndarray) -> np.ndarray:
+        self.s_m = min(self.s_m + self.step_m, self.back_m)
+        return p_W - R_WG[:, 2] * (self.back_m - self.s_m)
+
+
 class Grasp(CabinetMotion):
     """Straight in along the approach axis, at a bounded speed (a jump would knock the handle).
     Hands the grasp pose it went for on to the opening motions (:attr:`CabinetEpisode.X_WG_grasp`)."""
@@ -374,14 +395,13 @@ class Grasp(CabinetMotion):
 
     def __init__(self, name: str, board, robot, cfg):
         super().__init__(name, board, robot, cfg, cfg.tree.grasp_steps)
-        self.step_m = cfg.motion.approach_speed_m_s * robot.dt_s
+        self.ramp = ApproachRamp(cfg.motion.approach_speed_m_s * robot.dt_s, cfg.grasp.pregrasp_m)
         self.pose = None  # (p_W, R_WG, approach) frozen for the attempt
-        self.s_m = 0.0  # how far along the approach the waypoint is
         self.q_arm: np.ndarray | None = None  # the last reachable arm-only target
 
     def start(self) -> None:
         self.pose = self.episode.choose_grasp(self.grasp_index(), self.X_WG()[:3, :3])
-        self.s_m = 0.0
+        self.ramp.reset()
         if self.pose is not None:
             self.episode.X_WG_grasp = (self.pose[0].copy(), self.pose[1].copy())
 
@@ -389,7 +409,7 @@ class Grasp(CabinetMotion):
         # The whole approach issued, the TCP on the grasp and settled: closing on a moving
         # hand squeezes a round bar out of the finger pads. Near the end of the budget, close
         # on a roughly placed hand rather than give the attempt up.
-        if self.pose is None or self.s_m < self.cfg.grasp.pregrasp_m:
+        if self.pose is None or not self.ramp.issued:
             return False
         p_W, R_WG = self.pose[0], self.pose[1]
         settled = self.read(TCP_SPEED) <= self.cfg.motion.settled_speed_m_s
@@ -400,10 +420,9 @@ class Grasp(CabinetMotion):
     def command(self) -> MotionCommand | None:
         if self.pose is None:
             return None
-        m, back = self.cfg.motion, self.cfg.grasp.pregrasp_m
+        m = self.cfg.motion
         p_W, R_WG, _ = self.pose
-        self.s_m = min(self.s_m + self.step_m, back)
-        waypoint = p_W - R_WG[:, 2] * (back - self.s_m)
+        waypoint = self.ramp.next(p_W, R_WG)
         base = self.episode.base_plan
         if m.grasp_arm_only and base is not None:
             q = self.arm_target(waypoint, R_WG, base, pos_tol=m.grasp_pos_tol_m)

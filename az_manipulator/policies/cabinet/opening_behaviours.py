@@ -16,7 +16,8 @@ from az_manipulator.behavior.behaviours import ConditionBehaviour
 from az_manipulator.behavior.leaves import MotionCommand
 from az_manipulator.planar import turn_between
 from az_manipulator.policies.cabinet.behaviours import (FINGER_WIDTH, FINGERS_STILL_M, IK_RESULT, TCP_SPEED,
-                                                        CabinetBehaviour, CabinetMotion, CloseGripper, IkFailureStreak)
+                                                        ApproachRamp, CabinetBehaviour, CabinetMotion, CloseGripper,
+                                                        IkFailureStreak)
 from az_manipulator.policies.cabinet.clearance import points_in_hand
 from az_manipulator.policies.cabinet.config import DoorParams
 from az_manipulator.policies.cabinet.episode import PushPlan
@@ -513,22 +514,18 @@ class ReachEdge(CabinetMotion):
 
     def __init__(self, name, board, robot, cfg):
         super().__init__(name, board, robot, cfg, cfg.door.max_push_steps // 3)
-        self.step_m = cfg.motion.approach_speed_m_s * robot.dt_s
-        self.s_m = 0.0  # how far along the approach the target has gone
+        self.ramp = ApproachRamp(cfg.motion.approach_speed_m_s * robot.dt_s, cfg.door.edge_pregrasp_m)
 
     def start(self) -> None:
-        self.s_m = 0.0
+        self.ramp.reset()
 
     def done(self) -> bool:
         p_W, R_WG = self.episode.X_WG_grasp
-        return (self.s_m >= self.cfg.door.edge_pregrasp_m
-                and self.reached(p_W, R_WG, pos_m=2 * self.cfg.motion.grasp_pos_tol_m))
+        return self.ramp.issued and self.reached(p_W, R_WG, pos_m=2 * self.cfg.motion.grasp_pos_tol_m)
 
     def command(self) -> MotionCommand:
         p_W, R_WG = self.episode.X_WG_grasp
-        back = self.cfg.door.edge_pregrasp_m
-        self.s_m = min(self.s_m + self.step_m, back)
-        waypoint = p_W - R_WG[:, 2] * (back - self.s_m)
+        waypoint = self.ramp.next(p_W, R_WG)
         return self.reach_cmd(waypoint, R_WG, "open", pos_tol=self.cfg.motion.grasp_pos_tol_m)
 
 
