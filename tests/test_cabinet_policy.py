@@ -108,11 +108,12 @@ def test_a_bad_variant_choice_names_the_value_and_the_allowed_ones(tmp_path, sec
                                              (OpenCabinetDoorPolicy, DOOR, "paper"),
                                              (OpenCabinetDoorPolicy, DOOR, "default")])
 def test_empty_handle_mask_waits_without_exception(cls, env, variant):
-    """No handle seen: the tree waits in FindHandle, the robot still (drawer and door, either variant)."""
+    """No handle seen: the tree waits in FindHandle, the robot still until it decides to look
+    closer (drawer and door, either variant)."""
     p = cls(env, config=variant)
     p.reset()
     rng = np.random.default_rng(0)
-    for _ in range(5):
+    for _ in range(p.cfg.look.wait_steps):
         a = p.act(cabinet_obs(rng, handle=False))
         assert a.shape == (13,) and np.all(np.isfinite(a))
         assert np.allclose(a[:11], 0.0, atol=1e-6)  # holds still

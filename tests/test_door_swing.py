@@ -11,7 +11,7 @@ from az_manipulator.planning.ik import IKResult
 from az_manipulator.policies.cabinet.behaviours import FINGER_WIDTH, IK_RESULT, Q, TCP, CloseGripper
 from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
 from az_manipulator.policies.cabinet.episode import EPISODE_KEY, CabinetEpisode
-from az_manipulator.policies.cabinet.opening_behaviours import FingerWatch, SwingDoorArc, pinch_pace
+from az_manipulator.policies.cabinet.opening_behaviours import DoorAjar, FingerWatch, SwingDoorArc, pinch_pace, push_lead_rad
 from py_trees.common import Status
 
 DOOR = "OpenCabinetDoor"
@@ -345,3 +345,33 @@ def test_a_grasp_turned_with_an_ajar_door_stays_a_pinch_or_a_hook(room_to_hook):
     assert np.allclose(turned.position, O.rotate_about_hinge(g.position, e.hinge, 0.3))
     assert np.allclose(turned.approach_axis, O.hinge_rotation(e.hinge, 0.3) @ g.approach_axis)
     assert not np.allclose(turned.position, g.position)
+
+
+@pytest.mark.parametrize("radius,expected", [(0.184, 0.05 / 0.184), (0.5, 0.10), (0.7, 0.10)])
+def test_a_push_leads_by_an_angle_and_at_least_a_length_at_the_contact(radius, expected):
+    # A refrigerator door's contact 18 cm from the hinge: 0.1 rad was 1.8 cm, inside the arm's
+    # tracking error, and the door crept at 0.2 rad/s; wide doors keep their 0.1 rad.
+    assert push_lead_rad(door_cfg().door, radius) == pytest.approx(expected)
+    assert push_lead_rad(door_cfg("paper").door, radius) == pytest.approx(0.10)  # the seed's angle alone
+
+
+def ajar_on(cfg, width_m: float, angle: float) -> bool:
+    board = FeatureBoard()
+    e = CabinetEpisode(cfg, "door")
+    e.hinge = O.Hinge(-0.25, 0.3, -1.0, width_m)
+    e.progress = angle
+    board.update(**{EPISODE_KEY: e})
+    return DoorAjar("DoorAjar", board, cfg).holds()
+
+
+def test_a_wide_door_is_ajar_for_the_push_once_its_free_edge_is_out_a_narrow_one_at_the_angle():
+    cfg = door_cfg()
+    d = cfg.door
+    wide = O.Hinge(-0.25, 0.3, -1.0, 0.56)
+    at_gap = O.gap_angle(wide, d.push_min_gap_m)  # ~0.18 rad on a 56 cm door
+    assert at_gap < d.push_min_rad
+    assert not ajar_on(cfg, 0.56, at_gap - 0.01) and ajar_on(cfg, 0.56, at_gap + 0.01)
+    # a 20 cm door's edge is 10 cm out only at 0.52 rad: the angle rules there
+    assert not ajar_on(cfg, 0.20, d.push_min_rad - 0.01) and ajar_on(cfg, 0.20, d.push_min_rad + 0.01)
+    paper = door_cfg("paper")
+    assert not ajar_on(paper, 0.56, at_gap + 0.01) and ajar_on(paper, 0.56, paper.door.push_min_rad + 0.01)

@@ -6,7 +6,8 @@
 variant: default
 handle:                       # merging the target handle's points (the first frames are sparse)
   min_points: 50              # the seed: at least 50 points ...
-  min_steps: 10               # ... or 10 steps in view, whichever comes first
+  min_steps: 3                # ... or 3 steps in view, whichever comes first (the seed: 10; the base holds still
+                              # meanwhile, and a still view adds no points: a fridge's 16 cm grip waited 10 steps)
   voxel_m: 0.002
   max_points: 3000
   face_radius_m: 0.12         # front face = link points within this y-z radius of the handle
@@ -15,7 +16,7 @@ handle:                       # merging the target handle's points (the first fr
   cluster_cell_m: 0.04        # two knobs 25 cm apart are two handles; a sparsely seen bar stays one
 look:                         # a handle too small to see from the start pose (1-3 pixels)
   search: approach            # drive closer to the target link and look again
-  wait_steps: 10              # the merge's min_steps: by then a visible handle is ready
+  wait_steps: 3               # the merge's min_steps: by then a visible handle is ready
   min_points: 8               # fewer merged handle points: too few for its extent and grasps
   distance_m: 1.0             # base this far from the link (the start is 1.6-1.8 m from the cabinet)
   reached_m: 0.05
@@ -81,6 +82,8 @@ motion:
   grasp_arm_only: true        # base and height overshoot; the last 10 cm are the arm's
   yaw_free: false             # the yaw PID is slow and overshoots: keep the start heading (faces the cabinet +-9 deg)
   settled_speed_m_s: 0.05
+  blocked_steps: 3            # a grasp stopped short (a real fridge's palm on its 44 mm grip, 7 mm off the pose,
+  blocked_speed_m_s: 0.01     # still 12 steps until the budget): closes after this many still steps
   close_steps: 6
   unjam_m: 0.008              # fingertips stuck on the front: back off up to 8 mm, 2 mm a step
   unjam_step_m: 0.002         # (a real drawer's bar 6 mm off its front: the pull then held, 0.2 -> 1.0 open)
@@ -131,13 +134,17 @@ door:
   diagonal_rad: 0.785         # (swing: base only)
   pull_until_rad: 0.6         # (swing: base only)
   max_pull_steps: 130
-  push_min_rad: 0.45          # ~26 deg: the hand fits between the door and the cabinet front
+  push_min_rad: 0.45          # ~26 deg: the hand fits between the door and the cabinet front ...
+  push_min_gap_m: 0.10        # ... or sooner on a wider door: its free edge this far out (a 22 cm door's at 0.45 rad;
+                              # a 56 cm microwave door's pinch slipped at 0.25-0.40 rad, and re-grasping took 60 steps)
   push_inset_m: 0.06
   push_offset_m: 0.035
   push_out_m: 0.06            # the hand clears the free edge by this (a slip leaves the ajar door
                               # ~50 steps to open and hold: a short way round)
   push_speed_rad_s: 0.8
   push_lead_rad: 0.10
+  push_lead_m: 0.05           # arc: and at least this far (arc length at the contact): a narrow door's 0.1 rad
+                              # (2 cm at a 25 cm door) left the pressing hand within its tracking error, 0.2 rad/s
   push: arc                   # behind the free edge, the hand follows an arc (whole-body IK)
   max_push_steps: 120
   edge_grip: false            # (off: see docs/results, eighth round) a door just ajar taken by its free edge,

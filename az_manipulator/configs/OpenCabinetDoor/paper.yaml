@@ -4,9 +4,11 @@
 base: default
 variant: paper
 handle:
+  min_steps: 10               # the seed's wait: 50 points or 10 steps in view
   cluster_cell_m: null        # the seed took the handle mask as one handle
 look:
   search: hold                # the seed waits where it stands
+  wait_steps: 10
 grasp:
   sampler: axis_aligned     # the seed's grasps (centres along the handle, closing across it)
   clearance:
@@ -19,6 +21,7 @@ motion:
   grasp_arm_only: false       # the seed: whole-body IK throughout
   yaw_free: true              # ... yaw included
   unjam_m: 0.0                # the seed closed where it stood
+  blocked_steps: 0            # ... once its grasp's time was up
   cartesian_speed_m_s: 0.3    # going round the edge as measured before the real doors
   cartesian_turn_rad_s: 1.5
 tree:
@@ -33,6 +36,8 @@ door:
   limit_needs_grip: false     # the seed took any stall past its angle for the limit
   push_out_m: 0.10
   push: base                  # the seed: pry with the base, arm frozen
+  push_lead_m: 0.0            # (the seed's lead: an angle)
+  push_min_gap_m: 0.0         # the seed pried past its ajar angle alone
   arc_arm_only_rad: 0.0       # (arc only; the seed swings with the base)
   limit_needs_reach: false    # the seed's stall test
   edge_grip: false            # the seed only pried a door past its ajar angle

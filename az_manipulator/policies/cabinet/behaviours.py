@@ -397,13 +397,20 @@ class Grasp(CabinetMotion):
         super().__init__(name, board, robot, cfg, cfg.tree.grasp_steps)
         self.ramp = ApproachRamp(cfg.motion.approach_speed_m_s * robot.dt_s, cfg.grasp.pregrasp_m)
         self.pose = None  # (p_W, R_WG, approach) frozen for the attempt
+        self.still_steps = 0  # ticks in a row the TCP has been still since the whole approach was issued
         self.q_arm: np.ndarray | None = None  # the last reachable arm-only target
 
     def start(self) -> None:
         self.pose = self.episode.choose_grasp(self.grasp_index(), self.X_WG()[:3, :3])
         self.ramp.reset()
+        self.still_steps = 0
         if self.pose is not None:
             self.episode.X_WG_grasp = (self.pose[0].copy(), self.pose[1].copy())
+
+    def observe(self) -> None:
+        super().observe()
+        still = self.ramp.issued and self.read(TCP_SPEED) <= self.cfg.motion.blocked_speed_m_s
+        self.still_steps = self.still_steps + 1 if still else 0
 
     def done(self) -> bool:
         # The whole approach issued, the TCP on the grasp and settled: closing on a moving
@@ -411,11 +418,14 @@ class Grasp(CabinetMotion):
         # on a roughly placed hand rather than give the attempt up.
         if self.pose is None or not self.ramp.issued:
             return False
+        m = self.cfg.motion
         p_W, R_WG = self.pose[0], self.pose[1]
-        settled = self.read(TCP_SPEED) <= self.cfg.motion.settled_speed_m_s
-        if settled and self.reached(p_W, R_WG, pos_m=self.cfg.motion.grasp_pos_tol_m):
+        speed = self.read(TCP_SPEED)
+        if speed <= m.settled_speed_m_s and self.reached(p_W, R_WG, pos_m=m.grasp_pos_tol_m):
             return True
-        return self.steps >= self.budget_steps - 1 and self.reached(p_W, R_WG)
+        # Stopped short and still (blocked: the palm on a deep grip's front): it will get no closer.
+        blocked = 0 < m.blocked_steps <= self.still_steps
+        return (blocked or self.steps >= self.budget_steps - 1) and self.reached(p_W, R_WG)
 
     def command(self) -> MotionCommand | None:
         if self.pose is None:

@@ -111,6 +111,9 @@ class MotionParams:
     grasp_arm_only: bool  # pre-grasp -> grasp with base and height frozen
     yaw_free: bool  # the IK may turn the base (else it keeps its start heading)
     settled_speed_m_s: float  # the fingers close only once the TCP moves slower than this
+    blocked_steps: int  # grasp: a TCP still (under blocked_speed_m_s) this many steps within reached_pos_m of
+    # the grasp pose is blocked there (the palm on a deep grip's front): close now, not at the budget (0: off)
+    blocked_speed_m_s: float
     close_steps: int  # steps the fingers get to close
     unjam_m: float  # fingers that have not started closing two steps after the command are stuck
     # on the front (a real front is rarely flat round its handle): the hand backs off along its
@@ -186,12 +189,16 @@ class DoorParams:
     pull_until_rad: float  # swing base: switch to prying beyond this angle
     max_pull_steps: int  # step budget of the grasp-and-open phase
     # pry / push phase (after letting go)
-    push_min_rad: float  # the hand fits behind the door's free edge beyond this angle
+    push_min_rad: float  # the hand fits behind the door's free edge beyond this angle ...
+    push_min_gap_m: float  # ... or once the free edge stands this far out of the closed front (a wide
+    # door's gap opens at a smaller angle; 0: the angle alone)
     push_inset_m: float  # push this far in from the free edge
     push_offset_m: float  # TCP this far off the door's back face
     push_out_m: float  # go round: first this far beyond the free edge (radially)
     push_speed_rad_s: float
     push_lead_rad: float
+    push_lead_m: float  # arc: the push's lead at least this arc length at the contact point (the hand
+    # presses only as hard as it lags its target: a narrow door's lead in radians is a short way)
     push: Literal["base", "arc"]  # base: the base drives along the arc's tangent, arm frozen (the seed's
     # pry); arc: the hand follows an arc about the hinge
     max_push_steps: int

@@ -565,14 +565,20 @@ class PushDoor(OpeningMotion):
         return f"push target unreachable at {self.episode.progress or 0.0:.2f} rad"
 
 
+def push_lead_rad(d: DoorParams, radius_m: float) -> float:
+    """The arc push's lead: ``push_lead_rad``, or more, so that it is ``push_lead_m`` long at the
+    contact ``radius_m`` from the hinge."""
+    return max(d.push_lead_rad, d.push_lead_m / max(radius_m, 1e-3))
+
+
 class PushDoorArc(_LedByIk, PushDoor):
     """The hand follows the contact point's arc a lead ahead of the door."""
 
     def command(self) -> MotionCommand:
         d, geo = self.cfg.door, self.episode.push.geometry
         theta = self.door_angle()
-        self.cmd_rad = min(self.cmd_rad + d.push_speed_rad_s * self.robot.dt_s, theta + d.push_lead_rad,
-                           d.goal_rad + d.push_lead_rad)
+        lead = push_lead_rad(d, radius_from_hinge(geo.contact, geo.hinge))
+        self.cmd_rad = min(self.cmd_rad + d.push_speed_rad_s * self.robot.dt_s, theta + lead, d.goal_rad + lead)
         a = self.cmd_rad
         return self.reach_cmd(geo.at(geo.contact, a), geo.rotation(a, self.X_WG()[:3, :3]), "close", loose=2.0)
 
@@ -606,7 +612,11 @@ class DoorAjar(CabinetBehaviour, ConditionBehaviour):
         super().__init__(name, board)
 
     def holds(self) -> bool:
-        return (self.episode.progress or 0.0) >= self.cfg.door.push_min_rad
+        e, d = self.episode, self.cfg.door
+        angle = e.progress or 0.0
+        if angle >= d.push_min_rad:
+            return True
+        return d.push_min_gap_m > 0 and e.hinge is not None and edge_gap_m(e.hinge, angle) >= d.push_min_gap_m
 
 
 EDGE_GRIPS_PER_EPISODE = 2  # an edge grip that failed twice will not hold this door
