@@ -1,0 +1,3 @@
+base: default
+hug:
+  squeeze_m: 0.045
