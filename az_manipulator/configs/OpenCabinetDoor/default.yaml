@@ -123,6 +123,11 @@ door:
   pinch_speed_m_s: 0.18       # fridge door: ~0.8 rad/s; at 0.4 rad/s pi takes 7 s of the 10)
   pinch_wide_rate_per_m: 0.65 # and at least 0.65 x its radius: a 77 cm door 0.5 rad/s (its lip pinch held
                               # that at damping 17.8, slipped at 0.6; at 0.4 it ends at 0.8 of pi)
+  pinch_full_width_m: 0.015   # the squeeze is ~k x the opening: a 10 mm bar (~5 N a finger) turns at 2/3 of the pace
+  weak_pinch_to_push: true    # ... and slowed below what a push averages (a trace: 1.55 rad in 4.4 s, going round
+  push_pace_rad_s: 0.33       # the edge included, 0.36 rad/s), lets go once the door is ajar for the push (set
+                              # between two test doors' weak paces, 0.30 and 0.36: see docs/results, 11th round)
+  lever_weight: 2.0           # a horizontal bar on a side door: grasped nearer the free edge (less pull)
   finger_slip: true           # the pinch's fingers closed past the part: slipped, stop at once
   arc_yaw_free: true
   arc_arm_only_rad: 0.0       # off: the arm alone to 0.2 rad took the refrigerator 11178 further (0.65 of

@@ -33,6 +33,10 @@ door:
   max_pull_steps: 80
   pinch_pace: angular         # as default was before the real doors (the base swing reads neither)
   finger_slip: false
+  pinch_full_width_m: 0.0     # the seed's pace whatever the width
+  weak_pinch_to_push: false
+  push_pace_rad_s: 0.0
+  lever_weight: 0.0           # the seed's ranking (distance from the handle's centre)
   limit_needs_grip: false     # the seed took any stall past its angle for the limit
   push_out_m: 0.10
   push: base                  # the seed: pry with the base, arm frozen

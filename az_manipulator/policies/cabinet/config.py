@@ -174,6 +174,13 @@ class DoorParams:
     pinch_wide_rate_per_m: float  # handle: and at least this x the radius (rad/s per m): the
     # joint damping's pull on the handle falls as 1/radius, so a wide door's pinch holds a faster
     # turn, and a door to pi needs it (0: off)
+    pinch_full_width_m: float  # a pinch's squeeze grows with the width it closes on (each finger drive
+    # pushes ~k x its opening: ~5 N on a 10 mm bar): a part the fingers hold narrower than this turns
+    # the door proportionally slower (0: off)
+    weak_pinch_to_push: bool  # a pinch slowed by its squeeze below push_pace_rad_s lets go once the door
+    push_pace_rad_s: float  # is ajar for the push: what a push averages, its way round the edge included
+    lever_weight: float  # door grasp candidates rank this much (m of score per m) better the farther
+    # they sit from the hinge: the pull a turn costs falls as 1 / radius (0: off)
     finger_slip: bool  # a pinch whose fingers closed past where they stopped has slipped (fail at
     # once, not when the hand is slip_m ahead: the door has stopped by then)
     arc_yaw_free: bool  # the IK may turn the base while the hand swings round (a 110 deg arc needs it)

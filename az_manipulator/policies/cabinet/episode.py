@@ -128,6 +128,8 @@ class CabinetEpisode:
             if self.hinge is not None:
                 self.handle_p = np.asarray(self.handle.centroid, float).copy()
                 self.closed_direction = O.panel_direction(pts, self.hinge, self._min_radius())
+                if self.cfg.door.lever_weight > 0 and not self.touched:
+                    self._update_handle()  # the candidates ranked with the hinge known
 
     def _min_radius(self) -> float:
         return 0.25 * self.hinge.width_m if self.hinge is not None else 0.0
@@ -172,12 +174,25 @@ class CabinetEpisode:
         if self.handle is None:
             self.grasps, self._unranked = [], []
             return
-        grasps = P.grasp_candidates(self.handle, pts, self.cfg.grasp, self.cfg.handle.round_ratio)
+        grasps = self._by_lever(P.grasp_candidates(self.handle, pts, self.cfg.grasp, self.cfg.handle.round_ratio))
         self._unranked = grasps
         grasps = self._ranked(grasps)
         if self.kind == "door" and self.hinge is not None and self.handle_angle != 0.0:
             grasps = [self._rotate_grasp(g, self.handle_angle) for g in grasps]
         self.grasps = grasps
+
+    def _by_lever(self, grasps: list) -> list:
+        """Door candidates (in the closed door's frame) with ``door.lever_weight`` x their radius
+        beyond the handle centre's taken off the score: a pinch holds a fixed pull, and the pull a
+        turn costs falls as 1 / radius. Only a handle running across the hinge's direction (a
+        horizontal bar on a side door) has candidates at different radii."""
+        w = self.cfg.door.lever_weight if self.kind == "door" else 0.0
+        if w <= 0 or self.hinge is None or not grasps:
+            return grasps
+        r0 = O.radius_from_hinge(self.handle.centroid, self.hinge)
+        out = [replace(g, score=g.score - w * (O.radius_from_hinge(g.position, self.hinge) - r0)) for g in grasps]
+        out.sort(key=lambda g: g.score)
+        return out
 
     def _ranked(self, grasps: list) -> list:
         """``grasps`` ranked by whether the hand fits (closed fronts, with the test on)."""

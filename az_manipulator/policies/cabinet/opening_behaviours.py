@@ -204,6 +204,15 @@ def pinch_pace(d: DoorParams, radius_m: float) -> tuple[float, float]:
     return rate, d.pinch_lead_rad * rate / d.pinch_speed_rad_s
 
 
+def squeeze_factor(d: DoorParams, width_m: float) -> float:
+    """The share of a pinch's pace its grip allows: the finger drives (target shut) squeeze with
+    a force proportional to the opening they stopped at, and friction holds a pull proportional to
+    the squeeze, so a part narrower than ``pinch_full_width_m`` is turned proportionally slower."""
+    if d.pinch_full_width_m <= 0:
+        return 1.0
+    return float(np.clip(width_m / d.pinch_full_width_m, 0.0, 1.0))
+
+
 # A TCP axis within this of a horizontal hinge's axis: the hand holds a bar along the hinge and may
 # turn about it (the arm cannot pitch a hand down far enough to follow a flap past ~1 rad).
 FREE_ABOUT_HINGE_RAD = 0.3
@@ -267,6 +276,7 @@ class SwingDoor(OpeningMotion):
         self.pinched = False
         self.fingers = FingerWatch()
         self.speed_rad_s = self.lead_rad = 0.0
+        self.squeeze = 1.0  # squeeze_factor where the pinch's fingers settled (the narrowest yet before that)
 
     def start(self) -> None:
         e, d = self.episode, self.cfg.door
@@ -281,6 +291,7 @@ class SwingDoor(OpeningMotion):
         self.cracking = (self.pinched and d.edge_grip and across is not None and across < d.thin_pinch_m
                          and edge_grip_allowed(e, self.cfg, gap_angle(e.hinge, d.crack_gap_m)))
         self.fingers = FingerWatch()
+        self.squeeze = 1.0
         self.speed_rad_s, self.lead_rad = pinch_pace(d, radius_from_hinge(X[:3, 3], e.hinge)) if self.pinched else \
             (d.pull_speed_rad_s, d.edge_lead_rad if self.by_edge else d.lead_rad)
         if self.cracking:
@@ -320,8 +331,20 @@ class SwingDoor(OpeningMotion):
         return (f"a thin pinch ({self.fingers.settled_m * 1000 if self.fingers.settled_m else 0.0:.1f} mm) "
                 f"cracked the door open to {e.progress:.2f} rad: the edge grip takes it")
 
+    def handed_to_push(self) -> str | None:
+        """With ``door.weak_pinch_to_push``: a pinch slowed by its squeeze below ``push_pace_rad_s``
+        (what a push averages, its way round the edge included) lets go once the door is ajar for
+        the push (pushing needs no grip)."""
+        e, d = self.episode, self.cfg.door
+        rate = self.pace()[0]
+        if not (d.weak_pinch_to_push and self.pinched and self.squeeze < 1.0 and rate < d.push_pace_rad_s
+                and ajar_for_push(e, d)):
+            return None
+        return (f"a weak pinch ({self.read(FINGER_WIDTH) * 1000:.1f} mm, {self.squeeze:.0%} of the pace: {rate:.2f} "
+                f"rad/s) opened the door to {e.progress or 0.0:.2f} rad: the push takes it")
+
     def failure(self) -> str | None:
-        return self.cracked() or super().failure()
+        return self.cracked() or super().failure() or self.handed_to_push()
 
     def ahead_m(self) -> float:
         """How far (arc length at the door's width) the hand has gone round beyond the door."""
@@ -359,8 +382,17 @@ class SwingDoor(OpeningMotion):
         return None
 
     def observe(self) -> None:
-        self.fingers.see(self.read(FINGER_WIDTH))
+        width = self.read(FINGER_WIDTH)
+        self.fingers.see(width)
+        if self.pinched:  # where the fingers settled is the part's width (closing on past it: a slip)
+            settled = self.fingers.settled_m
+            self.squeeze = squeeze_factor(self.cfg.door, settled) if settled is not None else \
+                min(self.squeeze, squeeze_factor(self.cfg.door, width))
         super().observe()
+
+    def pace(self) -> tuple[float, float]:
+        """(angle rate, lead) this step: a pinch's slowed by its squeeze (the same lead in time)."""
+        return self.speed_rad_s * self.squeeze, self.lead_rad * self.squeeze
 
     def unreachable(self) -> str:
         return f"swing target unreachable at {self.episode.progress or 0.0:.2f} rad"
@@ -397,13 +429,14 @@ class SwingDoorArc(_LedByIk, SwingDoor):
         h = self.episode.hinge
         theta = self.hand_angle()
         door = self.episode.progress if self.episode.progress is not None else theta
+        speed, lead_rad = self.pace()
         # Lead from the hand and from the door: at the door's limit the hand must stop too, or
         # it stretches the grip until the handle slips out.
-        self.cmd_rad = min(self.cmd_rad + self.speed_rad_s * self.robot.dt_s, theta + self.lead_rad,
-                           door + 2 * self.lead_rad, self.until_rad + self.lead_rad)
+        self.cmd_rad = min(self.cmd_rad + speed * self.robot.dt_s, theta + lead_rad,
+                           door + 2 * lead_rad, self.until_rad + lead_rad)
         # Never stand still behind the command: a hand sliding along a pinched plate reads as
         # ahead of the door, and a zero lead would stall a door that is still free to turn.
-        lead = max(self.cmd_rad - theta, 0.5 * self.lead_rad if door < self.until_rad else 0.0)
+        lead = max(self.cmd_rad - theta, 0.5 * lead_rad if door < self.until_rad else 0.0)
         p_W = rotate_about_hinge(self.X_WG()[:3, 3], h, lead)
         R_WG = hinge_rotation(h, theta + (0.0 if self.pinched else lead)) @ self.R_WG_closed
         result = self.read(IK_RESULT)
@@ -612,11 +645,15 @@ class DoorAjar(CabinetBehaviour, ConditionBehaviour):
         super().__init__(name, board)
 
     def holds(self) -> bool:
-        e, d = self.episode, self.cfg.door
-        angle = e.progress or 0.0
-        if angle >= d.push_min_rad:
-            return True
-        return d.push_min_gap_m > 0 and e.hinge is not None and edge_gap_m(e.hinge, angle) >= d.push_min_gap_m
+        return ajar_for_push(self.episode, self.cfg.door)
+
+
+def ajar_for_push(e, d: DoorParams) -> bool:
+    """The door stands at ``push_min_rad`` or its free edge ``push_min_gap_m`` out of the closed front."""
+    angle = e.progress or 0.0
+    if angle >= d.push_min_rad:
+        return True
+    return d.push_min_gap_m > 0 and e.hinge is not None and edge_gap_m(e.hinge, angle) >= d.push_min_gap_m
 
 
 EDGE_GRIPS_PER_EPISODE = 2  # an edge grip that failed twice will not hold this door
