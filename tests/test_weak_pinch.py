@@ -38,7 +38,7 @@ def test_a_pinch_on_a_10_mm_bar_turns_the_door_at_half_the_pace_a_wide_one_at_fu
 
 @pytest.mark.parametrize("handover", [True, False])
 def test_a_weak_pinch_lets_go_for_the_push_once_the_door_is_ajar(handover):
-    cfg = door_cfg(pinch_full_width_m=0.02, weak_pinch_to_push=handover)
+    cfg = door_cfg(pinch_full_width_m=0.02, weak_pinch_to_push=handover, push_pace_rad_s=0.3)
     d = cfg.door
     board, swing = swing_on_board(cfg, 0.054)
     settle(board, swing, 0.010)
@@ -53,7 +53,7 @@ def test_a_weak_pinch_lets_go_for_the_push_once_the_door_is_ajar(handover):
     reason = swing.failure()
     assert reason is not None and "weak pinch (10.0 mm, 50% of the pace: " in reason and "the push takes it" in reason
     for width in (0.030, 0.016):  # a 30 mm grip at full pace, a 16 mm one at 80 % (0.32 rad/s): above
-        board2, firm = swing_on_board(cfg, 0.054)  # what a push averages, they swing on
+        board2, firm = swing_on_board(cfg, 0.054)  # the 0.3 rad/s a push averages here, they swing on
         settle(board2, firm, width)
         firm.episode.progress = e.progress
         firm.hand_angle = lambda: e.progress
