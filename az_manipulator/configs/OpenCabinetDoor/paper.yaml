@@ -19,6 +19,7 @@ grasp:
   knob_closing: vertical      # the seed had no preference: the start wrist roll
 motion:
   grasp_arm_only: false       # the seed: whole-body IK throughout
+  replan_rot_rad: 0.0         # (the pre-grasp plan: arm-only grasps only)
   yaw_free: true              # ... yaw included
   unjam_m: 0.0                # the seed closed where it stood
   blocked_steps: 0            # ... once its grasp's time was up

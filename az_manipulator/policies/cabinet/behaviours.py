@@ -299,7 +299,7 @@ class PreGrasp(CabinetMotion):
         self.back_m = cfg.grasp.pregrasp_m
         self.replan_m = cfg.motion.reached_pos_m / 2  # the merged handle still improves: follow it
         self.pose = None  # this tick's (p_W, R_WG, approach) of the candidate
-        self.planned_for: np.ndarray | None = None  # grasp position the plan was made for
+        self.planned_for: tuple[np.ndarray, np.ndarray] | None = None  # grasp pose the plan was made for
         self.plan: np.ndarray | None = None
 
     def start(self) -> None:
@@ -322,13 +322,23 @@ class PreGrasp(CabinetMotion):
             return None
         p_W, R_WG, _ = self.pose
         if self.cfg.motion.grasp_arm_only:
-            if self.planned_for is None or np.linalg.norm(p_W - self.planned_for) > self.replan_m:
-                self.planned_for, self.plan = p_W.copy(), self.plan_pregrasp(p_W, R_WG, self.back_m)
+            if self.plan_stale(p_W, R_WG):
+                self.planned_for, self.plan = (p_W.copy(), R_WG.copy()), self.plan_pregrasp(p_W, R_WG, self.back_m)
                 self.episode.base_plan = None if self.plan is None else self.plan.copy()
             if self.plan is None:
                 return None  # no posture reaches this grasp: the attempt fails, the next grasp is tried
             return self.hold_cmd(self.plan, "open")
         return self.reach_cmd(p_W - R_WG[:, 2] * self.back_m, R_WG)
+
+    def plan_stale(self, p_W: np.ndarray, R_WG: np.ndarray) -> bool:
+        """No plan yet, or the grasp moved ``replan_m`` or turned ``motion.replan_rot_rad`` since
+        (a re-estimated handle can swap which way the fingers close: a plan for the old roll,
+        90 deg off, was never "reached" and spent the 70-step budget)."""
+        if self.planned_for is None:
+            return True
+        p0, R0 = self.planned_for
+        turn = self.cfg.motion.replan_rot_rad
+        return bool(np.linalg.norm(p_W - p0) > self.replan_m or (turn > 0 and rotation_angle(R_WG, R0) > turn))
 
     def nominal_seed(self, p_W: np.ndarray) -> np.ndarray:
         """Where the robot would stand, at its current heading and with its start arm pose, to
