@@ -16,6 +16,7 @@ grasp:
   style: pinch                # the seed: an antipodal grasp, pads on the handle's middle
 motion:
   grasp_arm_only: false       # the seed: whole-body IK throughout
+  replan_rot_rad: 0.0         # (the pre-grasp plan: arm-only grasps only)
   yaw_free: true              # ... yaw included
   unjam_m: 0.0                # the seed closed where it stood
 tree:
