@@ -1,0 +1,3 @@
+base: default
+motion:
+  replan_rot_rad: 0.1
