@@ -80,6 +80,8 @@ motion:
   replan_rot_rad: 0.1         # the grasp turned past "reached" since its pre-grasp plan (the
                               # fingers to close the other way): plan again
   grasp_pos_tol_m: 0.004      # the grasp pose: IK tolerance and "reached" (a knob post is 8-14 mm thick)
+  grasp_max_off_line_m: 0.03   # a grasp whose hand strays 3 cm off its approach line fails at once
+                              # (an IK detour dove a hand 11 cm below its bar: the budget went)
   approach_speed_m_s: 0.2
   grasp_arm_only: true        # base and height overshoot; the last 10 cm are the arm's
   yaw_free: false             # the yaw PID is slow and overshoots: keep the start heading (faces the cabinet +-9 deg)

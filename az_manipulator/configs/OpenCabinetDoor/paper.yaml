@@ -20,6 +20,7 @@ grasp:
 motion:
   grasp_arm_only: false       # the seed: whole-body IK throughout
   replan_rot_rad: 0.0         # (the pre-grasp plan: arm-only grasps only)
+  grasp_max_off_line_m: 0.0   # the seed's grasp ran its budget
   yaw_free: true              # ... yaw included
   unjam_m: 0.0                # the seed closed where it stood
   blocked_steps: 0            # ... once its grasp's time was up

@@ -78,6 +78,7 @@ motion:
   reached_rot_rad: 0.1
   replan_rot_rad: 0.1         # the grasp turned past "reached" since its pre-grasp plan: plan again
   grasp_pos_tol_m: 0.004      # the grasp pose: IK tolerance and "reached" (a knob post is 8-14 mm thick)
+  grasp_max_off_line_m: 0.0    # (off: not measured on drawers)
   approach_speed_m_s: 0.2
   grasp_arm_only: true        # base and height overshoot; the last 10 cm are the arm's
   yaw_free: false             # the yaw PID is slow and overshoots: keep the start heading (faces the cabinet +-9 deg)

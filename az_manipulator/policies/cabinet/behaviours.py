@@ -437,6 +437,21 @@ class Grasp(CabinetMotion):
         blocked = 0 < m.blocked_steps <= self.still_steps
         return (blocked or self.steps >= self.budget_steps - 1) and self.reached(p_W, R_WG)
 
+    def off_line_m(self) -> float:
+        """How far the TCP is from the straight approach line into the grasp pose."""
+        p_W, R_WG = self.pose[0], self.pose[1]
+        d = self.X_WG()[:3, 3] - p_W
+        a = R_WG[:, 2]
+        return float(np.linalg.norm(d - np.dot(d, a) * a))
+
+    def failure(self) -> str | None:
+        # An IK answer far from the last posture swings the hand off its line on the way there
+        # (a hand dove 11 cm below a bar and met it); such an attempt would spend its budget.
+        limit = self.cfg.motion.grasp_max_off_line_m
+        if limit > 0 and self.pose is not None and self.off_line_m() > limit:
+            return f"the hand left its approach line by {self.off_line_m() * 100:.1f} cm"
+        return None
+
     def command(self) -> MotionCommand | None:
         if self.pose is None:
             return None

@@ -107,6 +107,7 @@ class MotionParams:
     reached_pos_m: float  # a pose counts as reached within this TCP error ...
     reached_rot_rad: float  # ... and this rotation error
     replan_rot_rad: float  # the pre-grasp plan is made again once its grasp turned this much (0: only on a move)
+    grasp_max_off_line_m: float  # a grasp whose TCP strays this far off its straight approach fails at once (0: off)
     grasp_pos_tol_m: float  # the grasp pose itself: IK position tolerance and "reached"
     approach_speed_m_s: float  # pre-grasp -> grasp, along the approach axis
     grasp_arm_only: bool  # pre-grasp -> grasp with base and height frozen
