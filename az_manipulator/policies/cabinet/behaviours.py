@@ -448,9 +448,10 @@ class Grasp(CabinetMotion):
         # An IK answer far from the last posture swings the hand off its line on the way there
         # (a hand dove 11 cm below a bar and met it); such an attempt would spend its budget.
         limit = self.cfg.motion.grasp_max_off_line_m
-        if limit > 0 and self.pose is not None and self.off_line_m() > limit:
-            return f"the hand left its approach line by {self.off_line_m() * 100:.1f} cm"
-        return None
+        if limit <= 0 or self.pose is None:
+            return None
+        off = self.off_line_m()
+        return f"the hand left its approach line by {off * 100:.1f} cm" if off > limit else None
 
     def command(self) -> MotionCommand | None:
         if self.pose is None:
