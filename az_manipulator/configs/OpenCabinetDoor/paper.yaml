@@ -23,6 +23,7 @@ motion:
   grasp_max_off_line_m: 0.0   # the seed's grasp ran its budget
   yaw_free: true              # ... yaw included
   unjam_m: 0.0                # the seed closed where it stood
+  unjam_dragging: false
   blocked_steps: 0            # ... once its grasp's time was up
   cartesian_speed_m_s: 0.3    # going round the edge as measured before the real doors
   cartesian_turn_rad_s: 1.5

@@ -19,6 +19,7 @@ motion:
   replan_rot_rad: 0.0         # (the pre-grasp plan: arm-only grasps only)
   yaw_free: true              # ... yaw included
   unjam_m: 0.0                # the seed closed where it stood
+  unjam_dragging: false
 tree:
   release_at_end: false       # keep holding once open
 drawer:

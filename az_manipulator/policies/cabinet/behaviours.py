@@ -25,6 +25,7 @@ SIDE = "right"  # the cabinet tasks' single arm
 IK_FAILURE_STREAK = 6  # a continuous motion whose IK fails this many steps running has failed
 FINGERS_STILL_M = 5e-4  # finger opening changing less than this a step: the fingers have stopped
 FINGERS_MOVED_M = 0.003  # closing fingers this much narrower than when the close began have moved
+WIDER_THAN_PART_M = 0.015  # closed fingers this much wider than the part's seen extent are not on it
 UNJAM_AFTER_STEPS = 2  # the close command passes the 40 Hz filter in a step: by then they move
 BACK_OFF_STEPS = 25  # budget of backing off after letting go
 
@@ -108,6 +109,16 @@ class CabinetBehaviour:
         """Pinch: the fingers stopped on the part. A hook closes fully behind a bar, so the
         width tells nothing there; slips show as the hand outrunning the link instead."""
         return self.cfg.grasp.style == "hook" or self.fingers_on_something()
+
+    def part_width_m(self) -> float | None:
+        """The handle's seen extent across the chosen grasp's closing line (y or z of the closed
+        front), or None. (The fingers may still be closing when the swing starts.)"""
+        e = self.episode
+        c = e.choice
+        if e.handle is None or c is None or c.candidate is None:
+            return None
+        axis = np.abs(np.asarray(c.candidate.closing_axis, float))
+        return e.handle.extent_y_m if axis[1] >= axis[2] else e.handle.extent_z_m
 
     def fingers_on_something(self) -> bool:
         """The fingers stopped apart: on a part, not shut on nothing."""
@@ -494,10 +505,13 @@ class CloseGripper(CabinetMotion):
 
     def __init__(self, name: str, board, robot, cfg):
         m = cfg.motion
-        super().__init__(name, board, robot, cfg, m.close_steps + 4)
+        # Fingers freed from the front late close from there: the back-off's steps, and as many to close.
+        unjam_steps = int(np.ceil(m.unjam_m / m.unjam_step_m)) if m.unjam_dragging and m.unjam_m > 0 else 0
+        super().__init__(name, board, robot, cfg, m.close_steps + 4 + 2 * unjam_steps)
         self.q_hold: np.ndarray | None = None
         self.prev_width: float | None = None
         self.still = False  # the finger opening changed less than FINGERS_STILL_M since the last tick
+        self.closed_m = 0.0  # how much narrower the opening got since the last tick
         self.width0_m = 0.0  # finger opening when the close began
         self.X_WG0: np.ndarray | None = None  # the hand then
         self.backed_m = 0.0  # how far the hand has backed off to free stuck fingertips
@@ -506,11 +520,22 @@ class CloseGripper(CabinetMotion):
         self.episode.mark_touched()
         self.q_hold = self.held_target()
         self.prev_width = None
+        self.closed_m = 0.0
         self.width0_m, self.X_WG0, self.backed_m = self.read(FINGER_WIDTH), self.X_WG().copy(), 0.0
 
     def jammed(self) -> bool:
-        """The fingers have not started closing although commanded to: their tips are stuck."""
-        return self.steps >= UNJAM_AFTER_STEPS and self.read(FINGER_WIDTH) > self.width0_m - FINGERS_MOVED_M
+        """The fingers have not started closing although commanded to: their tips are stuck. With
+        ``unjam_dragging``, also fingers still creeping shut (more than still, less than a free
+        close's FINGERS_MOVED_M a step) once ``close_steps`` are over: their tips drag on the front."""
+        width, m = self.read(FINGER_WIDTH), self.cfg.motion
+        if self.steps >= UNJAM_AFTER_STEPS and width > self.width0_m - FINGERS_MOVED_M:
+            return True
+        if not m.unjam_dragging or self.steps < m.close_steps or self.closed_m >= FINGERS_MOVED_M:
+            return False
+        part = self.part_width_m()
+        if part is not None and width > part + WIDER_THAN_PART_M:
+            return True  # stopped or creeping well wider than the part: held off it by the front
+        return self.closed_m >= FINGERS_STILL_M
 
     def unjamming(self) -> bool:
         return self.jammed() and self.backed_m < self.cfg.motion.unjam_m
@@ -518,13 +543,15 @@ class CloseGripper(CabinetMotion):
     def observe(self) -> None:
         width = self.read(FINGER_WIDTH)
         self.still = self.prev_width is not None and abs(width - self.prev_width) < FINGERS_STILL_M
+        self.closed_m = (self.prev_width - width) if self.prev_width is not None else 0.0
         self.prev_width = width
 
     def done(self) -> bool:
         # What they hold is judged on the final opening, not on one caught mid-stroke.
         m = self.cfg.motion
-        return (self.steps >= m.close_steps and (self.still or self.steps >= m.close_steps + 3) and self.holding()
-                and not self.unjamming())
+        mid_stroke = m.unjam_dragging and self.closed_m >= FINGERS_MOVED_M  # freed, closing at full speed
+        settled = self.still or (self.steps >= m.close_steps + 3 and not mid_stroke)
+        return self.steps >= m.close_steps and settled and self.holding() and not self.unjamming()
 
     def failure(self) -> str | None:
         if self.steps >= self.cfg.motion.close_steps and not self.holding():

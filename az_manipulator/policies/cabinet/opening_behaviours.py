@@ -309,16 +309,6 @@ class SwingDoor(OpeningMotion):
         p = self.progress()
         return p is not None and p >= self.until_rad
 
-    def part_width_m(self) -> float | None:
-        """The handle's seen extent across the chosen grasp's closing line (y or z of the closed
-        front), or None. (The fingers may still be closing when the swing starts.)"""
-        e = self.episode
-        c = e.choice
-        if e.handle is None or c is None or c.candidate is None:
-            return None
-        axis = np.abs(np.asarray(c.candidate.closing_axis, float))
-        return e.handle.extent_y_m if axis[1] >= axis[2] else e.handle.extent_z_m
-
     def holding(self) -> bool:
         """On the edge: the fingers stopped on the panel (shut, it is out of them)."""
         return self.fingers_on_something() if self.by_edge else super().holding()
