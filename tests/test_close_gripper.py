@@ -29,6 +29,7 @@ def test_fingers_creeping_shut_after_close_steps_back_the_hand_off():
     m = cfg.motion
     assert m.unjam_dragging
     board, close = close_on_board(cfg)
+    close.part_width_m = lambda: 0.018  # an 18 mm handle: at ~70 mm they are not on it
     xs = run_close(board, close, CREEPING)
     assert xs[:m.close_steps] == [None] * m.close_steps  # they moved at once: closing where the grasp put them
     assert xs[m.close_steps] == pytest.approx(-0.3 - m.unjam_step_m)  # then backing off along the approach
@@ -43,6 +44,17 @@ def test_fingers_creeping_shut_after_close_steps_back_the_hand_off():
         close.observe()
         close.steps += 1
     assert close.still and close.done()
+
+
+def test_fingers_creeping_shut_onto_the_part_or_behind_a_bar_are_left_to_close():
+    cfg = door_cfg()
+    board, close = close_on_board(cfg)
+    close.part_width_m = lambda: 0.018
+    xs = run_close(board, close, [0.078, 0.050, 0.030, 0.020, 0.012, 0.007, 0.005, 0.004, 0.003])  # a hook's last mm
+    assert xs == [None] * len(xs) and not close.jammed()
+    board2, close2 = close_on_board(cfg)  # the handle's extent unknown: no width to judge by
+    xs = run_close(board2, close2, CREEPING)
+    assert xs == [None] * len(xs)
 
 
 def test_fingers_stopped_far_wider_than_the_part_are_held_off_it():

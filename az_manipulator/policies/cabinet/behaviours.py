@@ -525,17 +525,16 @@ class CloseGripper(CabinetMotion):
 
     def jammed(self) -> bool:
         """The fingers have not started closing although commanded to: their tips are stuck. With
-        ``unjam_dragging``, also fingers still creeping shut (more than still, less than a free
-        close's FINGERS_MOVED_M a step) once ``close_steps`` are over: their tips drag on the front."""
+        ``unjam_dragging``, also fingers stopped or creeping shut (slower than a free close's
+        FINGERS_MOVED_M a step) well wider than the handle once ``close_steps`` are over: their
+        tips drag on the front."""
         width, m = self.read(FINGER_WIDTH), self.cfg.motion
         if self.steps >= UNJAM_AFTER_STEPS and width > self.width0_m - FINGERS_MOVED_M:
             return True
         if not m.unjam_dragging or self.steps < m.close_steps or self.closed_m >= FINGERS_MOVED_M:
             return False
         part = self.part_width_m()
-        if part is not None and width > part + WIDER_THAN_PART_M:
-            return True  # stopped or creeping well wider than the part: held off it by the front
-        return self.closed_m >= FINGERS_STILL_M
+        return part is not None and width > part + WIDER_THAN_PART_M
 
     def unjamming(self) -> bool:
         return self.jammed() and self.backed_m < self.cfg.motion.unjam_m
