@@ -506,7 +506,7 @@ class CloseGripper(CabinetMotion):
     def __init__(self, name: str, board, robot, cfg):
         m = cfg.motion
         # Fingers freed from the front late close from there: the back-off's steps, and as many to close.
-        unjam_steps = int(np.ceil(m.unjam_m / m.unjam_step_m)) if m.unjam_dragging and m.unjam_m > 0 else 0
+        unjam_steps = int(np.ceil(m.unjam_m / m.unjam_step_m)) if m.unjam_dragging and m.unjam_step_m > 0 else 0
         super().__init__(name, board, robot, cfg, m.close_steps + 4 + 2 * unjam_steps)
         self.q_hold: np.ndarray | None = None
         self.prev_width: float | None = None

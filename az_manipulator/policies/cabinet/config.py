@@ -121,8 +121,9 @@ class MotionParams:
     # on the front (a real front is rarely flat round its handle): the hand backs off along its
     # approach, unjam_step_m a step, at most this far, until they move (0: never, the seed's)
     unjam_step_m: float
-    unjam_dragging: bool  # and so are fingers still closing slowly once close_steps are over (their
-    # tips drag on the front: a real microwave's fingers closed 80 -> 68 mm in 9 steps, the swing left the handle)
+    unjam_dragging: bool  # and so are fingers stopped or creeping shut well wider than the handle once
+    # close_steps are over (their tips drag on the front: a real microwave's closed 80 -> 68 mm in 9
+    # steps on an 18 mm handle, and the swing set off without it)
     release_steps: int  # steps the fingers get to open
     min_hold_width_m: float  # pinch: finger opening above this after closing = something is held
     backoff_m: float  # after releasing, the TCP retreats this far along -approach
