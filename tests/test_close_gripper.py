@@ -1,5 +1,5 @@
-"""CloseGripper on a hand-built episode (no simulator): fingers that creep shut, or stop well
-wider than the part, once close_steps are over are dragging on the front (a real microwave's
+"""CloseGripper on a hand-built episode (no simulator): fingers that stop or creep shut well
+wider than the part once close_steps are over are dragging on the front (a real microwave's
 closed 80 -> 68 mm in 9 steps and the swing left the handle): the hand backs off until they
 close, and the close waits for them to settle."""
 import pytest
