@@ -95,6 +95,34 @@ def test_a_pinch_sliding_out_of_the_fingers_fails_the_swing_once_the_hand_leads(
     assert "slipped out of the pinch at 0.00 rad (fingers 18.0 -> 11.0 mm)" in swing.feedback_message
 
 
+DROP_FRONT = O.Hinge(-0.25, 0.0, -1.0, 0.45, axis="y", z_m=0.25)
+
+
+@pytest.mark.parametrize("wedge_open_m,bottom,fires", [(0.01, True, True), (0.0, True, False), (0.01, False, False)])
+def test_closed_fingers_forced_open_on_a_drop_front_let_go_before_it_traps_them(wedge_open_m, bottom, fires):
+    """A drop-front's bar worked in between the closed fingers from 0.8 rad on (0 -> 29 mm) and
+    slid into the slot behind it: the hand, trapped, held the door at 0.88 of its range to the
+    end. Forced 1 cm open past their narrowest, the swing fails while the hand can still let go
+    (and gravity opens such a door further). A side door's fingers forced open are no trap."""
+    assert DROP_FRONT.at_bottom and not O.Hinge(-0.25, 0.0, 1.0, 0.45, axis="y", z_m=0.7).at_bottom
+    board, swing = swing_on_board(door_cfg(wedge_open_m=wedge_open_m), 0.054)
+    if bottom:
+        swing.episode.hinge = DROP_FRONT
+    assert swing.episode.hinge.at_bottom == bottom
+    for width in (0.030, 0.008, 0.002, 0.002, 0.002, 0.011):  # closed round the bar; 9 mm open: a squeeze
+        board.set(FINGER_WIDTH, width)
+        swing.observe()
+        assert swing.slipped() is None
+    assert swing.fingers.narrowest_m == pytest.approx(0.002)
+    board.set(FINGER_WIDTH, 0.0125)
+    swing.observe()
+    if not fires:
+        assert swing.slipped() is None
+        return
+    assert swing.update() == Status.FAILURE
+    assert "forced the closed fingers open at 0.00 rad (2.0 -> 12.5 mm)" in swing.feedback_message
+
+
 def test_fingers_closed_far_past_the_part_with_the_door_stopped_are_a_slip_not_the_limit():
     """An edge pull's fingers closed 66 -> 12 mm as the door stopped at 0.77 of its range; the hand,
     sliding off along the door's radius, ran no farther round than the door, and the stall read as
@@ -130,7 +158,7 @@ def test_fingers_closed_far_past_the_part_with_the_door_stopped_are_a_slip_not_t
 
 def test_paper_keeps_the_door_as_it_was_measured():
     d, m = door_cfg("paper").door, CabinetPolicyConfig.load(DOOR, "paper").motion
-    assert (d.pinch_pace, d.finger_slip, d.push_out_m) == ("angular", False, 0.10)
+    assert (d.pinch_pace, d.finger_slip, d.push_out_m, d.wedge_open_m) == ("angular", False, 0.10, 0.0)
     assert (m.cartesian_speed_m_s, m.cartesian_turn_rad_s) == (0.3, 1.5)
 
 

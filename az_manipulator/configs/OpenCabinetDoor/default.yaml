@@ -134,6 +134,10 @@ door:
                               # between two test doors' weak paces, 0.30 and 0.36: see docs/results, 11th round)
   lever_weight: 2.0           # a horizontal bar on a side door: grasped nearer the free edge (less pull)
   finger_slip: true           # the pinch's fingers closed past the part: slipped, stop at once
+  wedge_open_m: 0.01          # a drop-front's swing: the closed fingers forced 1 cm open, the handle works in
+                              # between them: let go (its bar slid into the slot behind it and trapped the
+                              # hand at 0.88 of the range; let go at 0.8 rad, the door fell open). Side doors:
+                              # no trap (forced open on 17 test levels that open all the same)
   arc_yaw_free: true
   arc_arm_only_rad: 0.0       # off: the arm alone to 0.2 rad took the refrigerator 11178 further (0.65 of
                               # its range, not 0.17-0.53) but opened the microwave 7119 0/4 (4/4 without)

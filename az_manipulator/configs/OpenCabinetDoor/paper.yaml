@@ -36,6 +36,7 @@ door:
   max_pull_steps: 80
   pinch_pace: angular         # as default was before the real doors (the base swing reads neither)
   finger_slip: false
+  wedge_open_m: 0.0           # the seed held on whatever the fingers did
   pinch_full_width_m: 0.0     # the seed's pace whatever the width
   weak_pinch_to_push: false
   push_pace_rad_s: 0.0

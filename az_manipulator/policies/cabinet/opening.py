@@ -42,6 +42,11 @@ class Hinge:
     def vertical(self) -> bool:
         return self.axis == "z"
 
+    @property
+    def at_bottom(self) -> bool:
+        """Hinged at its bottom edge (an oven's or a drop-front's door: gravity opens it further)."""
+        return not self.vertical and self.open_sign < 0
+
 
 @dataclass(frozen=True)
 class HingeRule:

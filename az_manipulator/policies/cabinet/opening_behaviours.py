@@ -241,6 +241,7 @@ class FingerWatch:
 
     def __init__(self):
         self.settled_m: float | None = None
+        self.narrowest_m: float | None = None  # the narrowest opening seen (a wedge forces them open from it)
         self.prev_m: float | None = None
         self.still_steps = 0
         self.closed_further = False
@@ -250,6 +251,7 @@ class FingerWatch:
         still = self.prev_m is not None and abs(width_m - self.prev_m) < FINGERS_STILL_M
         self.still_steps = self.still_steps + 1 if still else 0
         self.prev_m = width_m
+        self.narrowest_m = width_m if self.narrowest_m is None else min(self.narrowest_m, width_m)
         if self.settled_m is None:
             if self.still_steps >= FINGERS_SETTLED_STEPS:
                 self.settled_m = width_m
@@ -364,6 +366,12 @@ class SwingDoor(OpeningMotion):
         # ahead of the door too, halfway to the plain slip test (as the drawer's pull judges).
         # Closed far past the part with the door stopped: out of the fingers, however far the hand
         # has gone (a hand sliding off along the door's radius runs no farther round than it).
+        wedge = self.cfg.door.wedge_open_m
+        width = self.read(FINGER_WIDTH)
+        if wedge > 0 and not self.by_edge and e.hinge.at_bottom and self.fingers.narrowest_m is not None \
+                and width > self.fingers.narrowest_m + wedge:
+            return (f"the handle forced the closed fingers open at {e.progress or 0.0:.2f} rad "
+                    f"({self.fingers.narrowest_m * 1000:.1f} -> {width * 1000:.1f} mm): let go before it traps them")
         gone = self.fingers.lost and e.stalled(self.cfg.door.stall_steps, self.cfg.door.stall_rad)
         if (self.cfg.door.finger_slip and self.pinched and self.fingers.closed_further
                 and (ahead > self.cfg.door.slip_m / 2 or gone)):
