@@ -102,13 +102,21 @@ DROP_FRONT = O.Hinge(-0.25, 0.0, -1.0, 0.45, axis="y", z_m=0.25)
 def test_closed_fingers_forced_open_on_a_drop_front_let_go_before_it_traps_them(wedge_open_m, bottom, fires):
     """A drop-front's bar worked in between the closed fingers from 0.8 rad on (0 -> 29 mm) and
     slid into the slot behind it: the hand, trapped, held the door at 0.88 of its range to the
-    end. Forced 1 cm open past their narrowest, the swing fails while the hand can still let go
-    (and gravity opens such a door further). A side door's fingers forced open are no trap."""
+    end. Forced 1 cm open past their narrowest with the door past 45 deg, the swing fails while the
+    hand can still let go (the door's weight carries it on; let go at 0.34 rad, a damped one crept).
+    A side door's fingers forced open are no trap."""
     assert DROP_FRONT.at_bottom and not O.Hinge(-0.25, 0.0, 1.0, 0.45, axis="y", z_m=0.7).at_bottom
     board, swing = swing_on_board(door_cfg(wedge_open_m=wedge_open_m), 0.054)
     if bottom:
         swing.episode.hinge = DROP_FRONT
     assert swing.episode.hinge.at_bottom == bottom
+    swing.episode.progress = swing.cfg.door.wedge_min_rad - 0.01  # not yet past 45 deg: let ride
+    for width in (0.030, 0.002, 0.002, 0.0125):
+        board.set(FINGER_WIDTH, width)
+        swing.observe()
+        assert swing.slipped() is None
+    swing.fingers = type(swing.fingers)()
+    swing.episode.progress = swing.cfg.door.wedge_min_rad
     for width in (0.030, 0.008, 0.002, 0.002, 0.002, 0.011):  # closed round the bar; 9 mm open: a squeeze
         board.set(FINGER_WIDTH, width)
         swing.observe()
@@ -120,7 +128,7 @@ def test_closed_fingers_forced_open_on_a_drop_front_let_go_before_it_traps_them(
         assert swing.slipped() is None
         return
     assert swing.update() == Status.FAILURE
-    assert "forced the closed fingers open at 0.00 rad (2.0 -> 12.5 mm)" in swing.feedback_message
+    assert f"forced the closed fingers open at {swing.cfg.door.wedge_min_rad:.2f} rad (2.0 -> 12.5 mm)" in swing.feedback_message
 
 
 def test_fingers_closed_far_past_the_part_with_the_door_stopped_are_a_slip_not_the_limit():

@@ -190,7 +190,8 @@ class DoorParams:
     # once, not when the hand is slip_m ahead: the door has stopped by then)
     wedge_open_m: float  # a door hinged at its bottom edge: the closed fingers forced this far open past
     # their narrowest in the swing: the handle is working in between them (let go before it traps the
-    # hand; gravity opens such a door further; 0: off)
+    # hand; gravity opens such a door further; 0: off) ...
+    wedge_min_rad: float  # ... once it stands this far open (before that its weight may not carry it on)
     arc_yaw_free: bool  # the IK may turn the base while the hand swings round (a 110 deg arc needs it)
     limit_needs_grip: bool  # a stall is the door's limit only while the hand is not slip_m / 2 ahead
     # of the door (running on beyond it: the grip is going, the door stopped because it was let go)

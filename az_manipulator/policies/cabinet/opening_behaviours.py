@@ -361,23 +361,33 @@ class SwingDoor(OpeningMotion):
         ahead = self.ahead_m()
         if not self.holding() or ahead > self.cfg.door.slip_m:
             return f"handle slipped at {e.progress or 0.0:.2f} rad (hand {hand:.2f} rad)"
+        wedged = self.forced_open()
+        if wedged:
+            return wedged
         # Fingers closing further alone do not tell a slip from a squeeze (a firm pinch on a
         # procedural bar closed 6.7 mm, real slips 6.0-6.4 mm): the hand must be on its way
         # ahead of the door too, halfway to the plain slip test (as the drawer's pull judges).
         # Closed far past the part with the door stopped: out of the fingers, however far the hand
         # has gone (a hand sliding off along the door's radius runs no farther round than it).
-        wedge = self.cfg.door.wedge_open_m
-        width = self.read(FINGER_WIDTH)
-        if wedge > 0 and not self.by_edge and e.hinge.at_bottom and self.fingers.narrowest_m is not None \
-                and width > self.fingers.narrowest_m + wedge:
-            return (f"the handle forced the closed fingers open at {e.progress or 0.0:.2f} rad "
-                    f"({self.fingers.narrowest_m * 1000:.1f} -> {width * 1000:.1f} mm): let go before it traps them")
         gone = self.fingers.lost and e.stalled(self.cfg.door.stall_steps, self.cfg.door.stall_rad)
         if (self.cfg.door.finger_slip and self.pinched and self.fingers.closed_further
                 and (ahead > self.cfg.door.slip_m / 2 or gone)):
             return (f"handle slipped out of the pinch at {e.progress or 0.0:.2f} rad (fingers "
                     f"{self.fingers.settled_m * 1000:.1f} -> {self.read(FINGER_WIDTH) * 1000:.1f} mm)")
         return None
+
+    def forced_open(self) -> str | None:
+        """A drop-front past ``wedge_min_rad`` whose handle forces the closed fingers
+        ``wedge_open_m`` open past their narrowest: the bar is working in between them, on its way
+        into the slot behind it, where it traps the hand (the arm cannot pitch the hand down with
+        the panel). Let go now and the door's weight carries it on."""
+        d, e = self.cfg.door, self.episode
+        width, narrowest = self.read(FINGER_WIDTH), self.fingers.narrowest_m
+        if (d.wedge_open_m <= 0 or self.by_edge or not e.hinge.at_bottom or (e.progress or 0.0) < d.wedge_min_rad
+                or narrowest is None or width <= narrowest + d.wedge_open_m):
+            return None
+        return (f"the handle forced the closed fingers open at {e.progress or 0.0:.2f} rad "
+                f"({narrowest * 1000:.1f} -> {width * 1000:.1f} mm): let go before it traps them")
 
     def observe(self) -> None:
         width = self.read(FINGER_WIDTH)
