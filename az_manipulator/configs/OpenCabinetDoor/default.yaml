@@ -137,7 +137,7 @@ door:
   wedge_open_m: 0.01          # a drop-front's swing: the closed fingers forced 1 cm open, the handle works in
                               # between them: let go (its bar slid into the slot behind it and trapped the
                               # hand at 0.88 of the range; let go at 0.8 rad, the door fell open). Side doors:
-                              # no trap (forced open on 17 test levels that open all the same)
+                              # no slot to be trapped in (on every door the rule lost 14 side-door test levels)
   wedge_min_rad: 0.785        # ... past 45 deg (let go at 0.34-0.37 rad, a damped drop-front crept 0.03 rad in 5 s)
   arc_yaw_free: true
   arc_arm_only_rad: 0.0       # off: the arm alone to 0.2 rad took the refrigerator 11178 further (0.65 of
