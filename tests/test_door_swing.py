@@ -115,7 +115,7 @@ def test_closed_fingers_forced_open_on_a_drop_front_let_go_before_it_traps_them(
         board.set(FINGER_WIDTH, width)
         swing.observe()
         assert swing.slipped() is None
-    swing.fingers = type(swing.fingers)()
+    swing.fingers = FingerWatch()  # a fresh swing's watch
     swing.episode.progress = swing.cfg.door.wedge_min_rad
     for width in (0.030, 0.008, 0.002, 0.002, 0.002, 0.011):  # closed round the bar; 9 mm open: a squeeze
         board.set(FINGER_WIDTH, width)

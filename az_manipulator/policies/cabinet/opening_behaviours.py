@@ -237,7 +237,8 @@ class FingerWatch:
     ``FINGERS_SETTLED_STEPS``; they may still be closing when the swing starts), and whether they
     closed ``PINCH_CLOSED_FURTHER_M`` past it since: the part is sliding out of them, seen steps
     before the hand gets the full ``slip_m`` ahead of the door (which has stopped by then); the
-    swing counts it once the hand is halfway there."""
+    swing counts it once the hand is halfway there. And the narrowest opening seen: fingers forced
+    open from it (:meth:`SwingDoor.forced_open`)."""
 
     def __init__(self):
         self.settled_m: float | None = None
