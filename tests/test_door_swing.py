@@ -8,10 +8,12 @@ from az_manipulator.behavior import FeatureBoard
 from az_manipulator.policies.cabinet import opening as O
 from az_manipulator.policies.cabinet import perception as P
 from az_manipulator.planning.ik import IKResult
-from az_manipulator.policies.cabinet.behaviours import FINGER_WIDTH, IK_RESULT, Q, TCP, CloseGripper
+from az_manipulator.policies.cabinet.behaviours import FINGER_WIDTH, IK_RESULT, Q, TCP, CloseGripper, HoldStill
 from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
 from az_manipulator.policies.cabinet.episode import EPISODE_KEY, CabinetEpisode
-from az_manipulator.policies.cabinet.opening_behaviours import DoorAjar, FingerWatch, SwingDoorArc, pinch_pace, push_lead_rad
+from az_manipulator.policies.cabinet.tree import finish_steps
+from az_manipulator.policies.cabinet.opening_behaviours import (DoorAjar, FingerWatch, HoldsLiftedDoor, SwingDoorArc,
+                                                                pinch_pace, push_lead_rad)
 from py_trees.common import Status
 
 DOOR = "OpenCabinetDoor"
@@ -96,6 +98,65 @@ def test_a_pinch_sliding_out_of_the_fingers_fails_the_swing_once_the_hand_leads(
 
 
 DROP_FRONT = O.Hinge(-0.25, 0.0, -1.0, 0.45, axis="y", z_m=0.25)
+FLAP_UP = O.Hinge(-0.25, 0.0, 1.0, 0.40, axis="y", z_m=0.7)
+
+
+@pytest.mark.parametrize("lift_at_pinch_pace,hinge,pinch_paced", [
+    (True, FLAP_UP, True), (False, FLAP_UP, False), (True, DROP_FRONT, False), (True, None, False)])
+def test_a_flap_up_is_lifted_at_a_pinch_pace_however_it_is_held(lift_at_pinch_pace, hinge, pinch_paced):
+    """A knob (the fingers shut round its post: no pinch) lifting a flap-up at the full pace and
+    lead slid out of the fingers at 1.1-1.8 rad, the door's weight and damping on it; lifted at a
+    pinch's pace and lead it held. Side doors and drop-fronts keep the full pace."""
+    cfg = door_cfg(lift_at_pinch_pace=lift_at_pinch_pace)
+    board, swing = swing_on_board(cfg, 0.0)  # shut: behind a knob's head, not a pinch
+    if hinge is not None:
+        swing.episode.hinge = hinge
+        swing.initialise()
+    assert swing.episode.hinge.at_top == (hinge is FLAP_UP) and not swing.pinched
+    radius = O.radius_from_hinge(swing.X_WG()[:3, 3], swing.episode.hinge)
+    expected = pinch_pace(cfg.door, radius) if pinch_paced else (cfg.door.pull_speed_rad_s, cfg.door.lead_rad)
+    assert (swing.speed_rad_s, swing.lead_rad) == pytest.approx(expected)
+    assert (swing.lead_rad < cfg.door.lead_rad) == pinch_paced
+
+
+class LeadingRobot(FakeRobot):
+    """Its last joint target ran ahead of where it is (a swing leading a door into its stop)."""
+
+    def held_target(self, q):
+        return q + 0.05
+
+
+@pytest.mark.parametrize("hold_lifted,hinge,touched,holds", [
+    (True, FLAP_UP, True, True), (False, FLAP_UP, True, False), (True, DROP_FRONT, True, False),
+    (True, FLAP_UP, False, False)])
+def test_a_flap_up_held_open_is_held_up_where_the_robot_stands(hold_lifted, hinge, touched, holds):
+    """Let go, a flap-up falls shut (the success needs it static at 0.9 of its range): the tree
+    keeps holding a top-hinged door it opened, at the joints where they are; the last target, led
+    ahead of the door into its stop, would pull the knob out of the fingers."""
+    cfg = door_cfg(hold_lifted=hold_lifted)
+    board, swing = swing_on_board(cfg, 0.0)
+    e = swing.episode
+    e.hinge, e.touched = hinge, touched
+    cond = HoldsLiftedDoor("HoldsLiftedDoor", board, cfg)
+    cond.initialise()
+    assert (cond.update() == Status.SUCCESS) == holds
+    q = np.linspace(0.0, 1.2, 13)
+    board.set(Q, q)
+    there = HoldStill("HoldLifted", board, LeadingRobot(), cfg, fingers="close", where_it_is=True)
+    there.initialise()
+    assert np.allclose(there.q_hold, q)
+    sent = HoldStill("HoldStill", board, LeadingRobot(), cfg)
+    sent.initialise()
+    assert np.allclose(sent.q_hold, q + 0.05)
+
+
+@pytest.mark.parametrize("task,variant,has_hold", [(DOOR, "default", True), (DOOR, "paper", False),
+                                                   ("OpenCabinetDrawer", "default", False)])
+def test_only_the_default_door_tree_holds_a_lifted_door_at_the_end(task, variant, has_hold):
+    cfg = CabinetPolicyConfig.load(task, variant)
+    names = [n.name for b in finish_steps(FeatureBoard(), FakeRobot(), cfg) for n in b.iterate()]
+    assert ("HoldsLiftedDoor" in names) == has_hold
+    assert ("HoldStill" in names or "HoldOpen" in names)
 
 
 @pytest.mark.parametrize("wedge_open_m,bottom,fires", [(0.01, True, True), (0.0, True, False), (0.01, False, False)])
@@ -167,6 +228,7 @@ def test_fingers_closed_far_past_the_part_with_the_door_stopped_are_a_slip_not_t
 def test_paper_keeps_the_door_as_it_was_measured():
     d, m = door_cfg("paper").door, CabinetPolicyConfig.load(DOOR, "paper").motion
     assert (d.pinch_pace, d.finger_slip, d.push_out_m, d.wedge_open_m) == ("angular", False, 0.10, 0.0)
+    assert not d.lift_at_pinch_pace and not d.hold_lifted
     assert (m.cartesian_speed_m_s, m.cartesian_turn_rad_s) == (0.3, 1.5)
 
 

@@ -139,6 +139,10 @@ door:
                               # hand at 0.88 of the range; let go at 0.8 rad, the door fell open). Side doors:
                               # no slot to be trapped in (on every door the rule lost 14 side-door test levels)
   wedge_min_rad: 0.785        # ... past 45 deg (let go at 0.34-0.37 rad, a damped drop-front crept 0.03 rad in 5 s)
+  lift_at_pinch_pace: true    # a flap-up (hinged at its top edge) is lifted as a pinch turns a door: at the
+                              # full pace and lead a knob slid out of the fingers at 1.1-1.8 rad (training
+                              # flap-ups: see docs/results, fifteenth round)
+  hold_lifted: true           # and held up once open, where the robot stands (let go, it falls shut)
   arc_yaw_free: true
   arc_arm_only_rad: 0.0       # off: the arm alone to 0.2 rad took the refrigerator 11178 further (0.65 of
                               # its range, not 0.17-0.53) but opened the microwave 7119 0/4 (4/4 without)

@@ -39,6 +39,8 @@ door:
   wedge_open_m: 0.0           # the seed held on whatever the fingers did
   pinch_full_width_m: 0.0     # the seed's pace whatever the width
   weak_pinch_to_push: false
+  lift_at_pinch_pace: false   # the seed's doors all turn about a side edge
+  hold_lifted: false
   push_pace_rad_s: 0.0
   lever_weight: 0.0           # the seed's ranking (distance from the handle's centre)
   limit_needs_grip: false     # the seed took any stall past its angle for the limit

@@ -202,13 +202,16 @@ class HoldStill(CabinetMotion):
     """Keep every joint where it was sent (a moving robot would shake the link it just opened).
     Never done: it holds until the episode ends."""
 
-    def __init__(self, name: str, board, robot, cfg, fingers: str = "open", budget_steps: int = NEVER):
+    def __init__(self, name: str, board, robot, cfg, fingers: str = "open", budget_steps: int = NEVER,
+                 where_it_is: bool = False):
+        """``where_it_is``: hold the joints where they are, not where they were last sent (a target
+        led ahead of a door pulls on into its stop)."""
         super().__init__(name, board, robot, cfg, budget_steps)
-        self.fingers = fingers
+        self.fingers, self.where_it_is = fingers, where_it_is
         self.q_hold: np.ndarray | None = None
 
     def start(self) -> None:
-        self.q_hold = self.held_target()
+        self.q_hold = self.q().copy() if self.where_it_is else self.held_target()
 
     def done(self) -> bool:
         return False

@@ -192,6 +192,11 @@ class DoorParams:
     # their narrowest in the swing: the handle is working in between them (let go before it traps the
     # hand; gravity opens such a door further; 0: off) ...
     wedge_min_rad: float  # ... once it stands this far open (before that its weight may not carry it on)
+    lift_at_pinch_pace: bool  # a door hinged at its top edge turns at a pinch's pace and lead however it
+    # is held: its weight and the joint's damping hang on the grip, and the full lead pulled a knob out
+    # of the fingers before its stop
+    hold_lifted: bool  # once open, a door hinged at its top edge is held where the robot stands, the
+    # fingers shut (let go, it falls shut; the last target, ahead of the door, would pull into its stop)
     arc_yaw_free: bool  # the IK may turn the base while the hand swings round (a 110 deg arc needs it)
     limit_needs_grip: bool  # a stall is the door's limit only while the hand is not slip_m / 2 ahead
     # of the door (running on beyond it: the grip is going, the door stopped because it was let go)

@@ -47,6 +47,11 @@ class Hinge:
         """Hinged at its bottom edge (an oven's or a drop-front's door: gravity opens it further)."""
         return not self.vertical and self.open_sign < 0
 
+    @property
+    def at_top(self) -> bool:
+        """Hinged at its top edge (a flap-up: its weight shuts it)."""
+        return not self.vertical and self.open_sign > 0
+
 
 @dataclass(frozen=True)
 class HingeRule:

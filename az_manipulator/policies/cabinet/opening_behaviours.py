@@ -295,8 +295,9 @@ class SwingDoor(OpeningMotion):
                          and edge_grip_allowed(e, self.cfg, gap_angle(e.hinge, d.crack_gap_m)))
         self.fingers = FingerWatch()
         self.squeeze = 1.0
-        self.speed_rad_s, self.lead_rad = pinch_pace(d, radius_from_hinge(X[:3, 3], e.hinge)) if self.pinched else \
-            (d.pull_speed_rad_s, d.edge_lead_rad if self.by_edge else d.lead_rad)
+        lifted = d.lift_at_pinch_pace and e.hinge.at_top  # its weight on the grip, as on a pinch's friction
+        self.speed_rad_s, self.lead_rad = pinch_pace(d, radius_from_hinge(X[:3, 3], e.hinge)) \
+            if self.pinched or lifted else (d.pull_speed_rad_s, d.edge_lead_rad if self.by_edge else d.lead_rad)
         if self.cracking:
             self.lead_rad *= min(d.crack_speed_rad_s / self.speed_rad_s, 1.0)  # the same lead in time
             self.speed_rad_s = min(self.speed_rad_s, d.crack_speed_rad_s)
@@ -695,6 +696,18 @@ class DoorCracked(CabinetBehaviour, ConditionBehaviour):
         angle = e.progress or 0.0
         return (e.hinge is not None and angle < d.edge_max_rad and edge_gap_m(e.hinge, angle) >= d.edge_min_gap_m
                 and edge_grip_allowed(e, self.cfg, angle))
+
+
+class HoldsLiftedDoor(CabinetBehaviour, ConditionBehaviour):
+    """With ``door.hold_lifted``: the hand holds a door hinged at its top edge (let go, it falls shut)."""
+
+    def __init__(self, name, board, cfg):
+        self.cfg = cfg
+        super().__init__(name, board)
+
+    def holds(self) -> bool:
+        e = self.episode
+        return bool(self.cfg.door.hold_lifted and e.touched and e.hinge is not None and e.hinge.at_top)
 
 
 class DoorOpen(CabinetBehaviour, ConditionBehaviour):

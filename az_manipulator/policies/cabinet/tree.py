@@ -23,7 +23,7 @@ from az_manipulator.policies.cabinet.behaviours import (CabinetRobot, CloseGripp
 from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
 from az_manipulator.policies.cabinet.opening_behaviours import (PULL_DRAWER, PUSH_DOOR, SWING_DOOR, CloseOnEdge,
                                                                 DoorAjar, DoorCracked, DoorOpen, GoRoundEdge,
-                                                                GoToEdge, ReachBehindDoor, ReachEdge)
+                                                                GoToEdge, HoldsLiftedDoor, ReachBehindDoor, ReachEdge)
 
 Sequence = py_trees.composites.Sequence
 Selector = py_trees.composites.Selector
@@ -36,10 +36,17 @@ def _grasp(board, robot, cfg) -> list:
             CloseGripper("CloseGripper", board, robot, cfg)]
 
 
-def _finish(board, robot, cfg) -> list:
-    if cfg.tree.release_at_end:
-        return [let_go(board, robot, cfg, "AfterOpen"), HoldStill("HoldStill", board, robot, cfg)]
-    return [HoldStill("HoldOpen", board, robot, cfg, fingers="close")]
+def finish_steps(board, robot, cfg) -> list:
+    if not cfg.tree.release_at_end:
+        return [HoldStill("HoldOpen", board, robot, cfg, fingers="close")]
+    release = [let_go(board, robot, cfg, "AfterOpen"), HoldStill("HoldStill", board, robot, cfg)]
+    if cfg.door is None or not cfg.door.hold_lifted:
+        return release
+    # A flap-up let go falls shut: it is held where the hand is (its last target pulls into the stop).
+    hold_up = Sequence("HoldUp", memory=True, children=[
+        HoldsLiftedDoor("HoldsLiftedDoor", board, cfg),
+        HoldStill("HoldLifted", board, robot, cfg, fingers="close", where_it_is=True)])
+    return [Selector("Finish", memory=True, children=[hold_up, Sequence("Release", memory=True, children=release)])]
 
 
 def _root(name: str, steps: list, board, robot, cfg) -> py_trees.behaviour.Behaviour:
@@ -60,7 +67,7 @@ def drawer_tree(board: FeatureBoard, robot: CabinetRobot, cfg: CabinetPolicyConf
     pull = PULL_DRAWER[cfg.drawer.pull]("PullOpen", board, robot, cfg)
     attempt = Sequence("GraspAndPull", memory=True, children=_grasp(board, robot, cfg) + [pull])
     tries = RetryWithNextGrasp("TryGrasps", attempt, board, cfg.tree.max_attempts)
-    return _root("OpenCabinetDrawer", [_find(board, robot, cfg), tries] + _finish(board, robot, cfg), board, robot, cfg)
+    return _root("OpenCabinetDrawer", [_find(board, robot, cfg), tries] + finish_steps(board, robot, cfg), board, robot, cfg)
 
 
 def push_open(board, robot, cfg, suffix: str = "") -> py_trees.behaviour.Behaviour:
@@ -97,4 +104,4 @@ def door_tree(board: FeatureBoard, robot: CabinetRobot, cfg: CabinetPolicyConfig
     open_door = Selector("OpenDoor", memory=True, children=branches + [
         Sequence("GraspAndSwing", memory=True, children=grasp_and_swing)])
     tries = RetryWithNextGrasp("TryOpen", open_door, board, cfg.tree.max_attempts)
-    return _root("OpenCabinetDoor", [_find(board, robot, cfg), tries] + _finish(board, robot, cfg), board, robot, cfg)
+    return _root("OpenCabinetDoor", [_find(board, robot, cfg), tries] + finish_steps(board, robot, cfg), board, robot, cfg)
