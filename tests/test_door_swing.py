@@ -228,7 +228,7 @@ def test_fingers_closed_far_past_the_part_with_the_door_stopped_are_a_slip_not_t
 def test_paper_keeps_the_door_as_it_was_measured():
     d, m = door_cfg("paper").door, CabinetPolicyConfig.load(DOOR, "paper").motion
     assert (d.pinch_pace, d.finger_slip, d.push_out_m, d.wedge_open_m) == ("angular", False, 0.10, 0.0)
-    assert not d.lift_at_pinch_pace and not d.hold_lifted
+    assert not d.lift_at_pinch_pace and not d.hold_lifted and not d.unseen_from_hand
     assert (m.cartesian_speed_m_s, m.cartesian_turn_rad_s) == (0.3, 1.5)
 
 
@@ -473,3 +473,27 @@ def test_a_wide_door_is_ajar_for_the_push_once_its_free_edge_is_out_a_narrow_one
     assert not ajar_on(cfg, 0.20, d.push_min_rad - 0.01) and ajar_on(cfg, 0.20, d.push_min_rad + 0.01)
     paper = door_cfg("paper")
     assert not ajar_on(paper, 0.56, at_gap + 0.01) and ajar_on(paper, 0.56, paper.door.push_min_rad + 0.01)
+
+
+@pytest.mark.parametrize("unseen_from_hand", [True, False])
+def test_a_door_out_of_view_in_the_swing_is_where_the_hand_holding_it_says(unseen_from_hand):
+    """A flap-up lifted past 1.45 rad left the cameras' view with the hand on it: the last reading,
+    kept step after step, read as a stall at the door's stop, and the tree held it at 0.78 of its
+    range. Unread, the door is where the hand is less the hand's lead when it was last read."""
+    board, swing = swing_on_board(door_cfg(unseen_from_hand=unseen_from_hand), 0.0)
+    e = swing.episode
+    e.progress, e.read_now = 1.40, True
+    e.history.append(1.40)
+    swing.hand_angle = lambda: 1.43
+    swing.observe()
+    assert e.progress == pytest.approx(1.40)  # read: the reading stands
+    for hand in (1.48, 1.53, 1.58):
+        e.read_now = False  # the cloud gave no angle this step: the last one kept, as perception does
+        e.history.append(e.progress)
+        swing.hand_angle = lambda hand=hand: hand
+        swing.observe()
+    if unseen_from_hand:
+        assert e.progress == pytest.approx(1.58 - 0.03) and e.history[-1] == pytest.approx(1.55)
+        assert not e.stalled(2, swing.cfg.door.stall_rad)
+    else:
+        assert e.progress == pytest.approx(1.40) and e.stalled(2, swing.cfg.door.stall_rad)

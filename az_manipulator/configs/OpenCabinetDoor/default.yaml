@@ -143,6 +143,8 @@ door:
                               # full pace and lead a knob slid out of the fingers at 1.1-1.8 rad (training
                               # flap-ups: see docs/results, fifteenth round)
   hold_lifted: true           # and held up once open, where the robot stands (let go, it falls shut)
+  unseen_from_hand: true      # a door out of view in the swing is where the hand holding it says (a flap-up
+                              # lifted past 1.45 rad left the cameras' view: its last reading read as its stop)
   arc_yaw_free: true
   arc_arm_only_rad: 0.0       # off: the arm alone to 0.2 rad took the refrigerator 11178 further (0.65 of
                               # its range, not 0.17-0.53) but opened the microwave 7119 0/4 (4/4 without)

@@ -41,6 +41,7 @@ door:
   weak_pinch_to_push: false
   lift_at_pinch_pace: false   # the seed's doors all turn about a side edge
   hold_lifted: false
+  unseen_from_hand: false     # the seed kept the last reading
   push_pace_rad_s: 0.0
   lever_weight: 0.0           # the seed's ranking (distance from the handle's centre)
   limit_needs_grip: false     # the seed took any stall past its angle for the limit

@@ -197,6 +197,8 @@ class DoorParams:
     # of the fingers before its stop
     hold_lifted: bool  # once open, a door hinged at its top edge is held where the robot stands, the
     # fingers shut (let go, it falls shut; the last target, ahead of the door, would pull into its stop)
+    unseen_from_hand: bool  # the swing: a door not read this step (out of view) is where the hand
+    # holding it says, not where it was last read (kept, the last reading read as a stall)
     arc_yaw_free: bool  # the IK may turn the base while the hand swings round (a 110 deg arc needs it)
     limit_needs_grip: bool  # a stall is the door's limit only while the hand is not slip_m / 2 ahead
     # of the door (running on beyond it: the grip is going, the door stopped because it was let go)

@@ -74,6 +74,7 @@ class CabinetEpisode:
         self.handle_p: np.ndarray | None = None  # handle centre when closed (where a push goes along the hinge)
         self.history: deque[float] = deque(maxlen=HISTORY_STEPS)
         self._skipped_last = False  # the last door angle read was skipped as a misreading
+        self.read_now = False  # this step's cloud gave the progress (else it is the last one kept)
         self.handle_now = np.zeros((0, 3))  # this step's handle points (for logs)
         self._estimated_from = 1  # merged handle points the current estimate was made from
         self._unranked: list[P.GraspCandidate] = []  # this estimate's candidates before the hand-fits test
@@ -147,10 +148,19 @@ class CabinetEpisode:
                 self._skipped_last = True
             else:
                 self._skipped_last = False
+        self.read_now = value is not None
         if value is not None:
             self.progress = value
         if self.progress is not None:
             self.history.append(self.progress)
+
+    def follow_hand(self, angle: float) -> None:
+        """The door was not read this step (out of view, or a misreading skipped): its angle is
+        ``angle``, taken from the hand that holds it, rather than the last one read (a stall)."""
+        if self.read_now or not self.history:
+            return
+        self.progress = angle
+        self.history[-1] = angle
 
     def _handle_grew(self) -> bool:
         """Re-estimate only when the merged handle changed enough to matter (or is not ready yet):

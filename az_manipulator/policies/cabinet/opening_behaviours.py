@@ -280,6 +280,7 @@ class SwingDoor(OpeningMotion):
         self.fingers = FingerWatch()
         self.speed_rad_s = self.lead_rad = 0.0
         self.squeeze = 1.0  # squeeze_factor where the pinch's fingers settled (the narrowest yet before that)
+        self.hand_ahead_rad = 0.0  # the hand's angle less the door's, when the door was last read
 
     def start(self) -> None:
         e, d = self.episode, self.cfg.door
@@ -302,6 +303,7 @@ class SwingDoor(OpeningMotion):
             self.lead_rad *= min(d.crack_speed_rad_s / self.speed_rad_s, 1.0)  # the same lead in time
             self.speed_rad_s = min(self.speed_rad_s, d.crack_speed_rad_s)
         self.bearing0 = bearing_about_hinge(X[:3, 3], e.hinge)
+        self.hand_ahead_rad = 0.0
         self.q0, self.s_m, self.cmd_rad = self.held_target(), 0.0, self.theta0
         self.R_WG_closed = hinge_rotation(e.hinge, -self.theta0) @ R_WG
 
@@ -392,6 +394,7 @@ class SwingDoor(OpeningMotion):
                 f"({narrowest * 1000:.1f} -> {width * 1000:.1f} mm): let go before it traps them")
 
     def observe(self) -> None:
+        self.read_or_follow_door()
         width = self.read(FINGER_WIDTH)
         self.fingers.see(width)
         if self.pinched:  # where the fingers settled is the part's width (closing on past it: a slip)
@@ -399,6 +402,19 @@ class SwingDoor(OpeningMotion):
             self.squeeze = squeeze_factor(self.cfg.door, settled) if settled is not None else \
                 min(self.squeeze, squeeze_factor(self.cfg.door, width))
         super().observe()
+
+    def read_or_follow_door(self) -> None:
+        """With ``door.unseen_from_hand``: a door not read this step is where the hand holding it
+        says (a flap-up lifted past 1.45 rad left the cameras' view with the hand on it; its last
+        reading, kept, read as a stall at its limit at 0.78 of its range)."""
+        e = self.episode
+        if e.progress is None:
+            return
+        hand = self.hand_angle()
+        if e.read_now:
+            self.hand_ahead_rad = hand - e.progress
+        elif self.cfg.door.unseen_from_hand and self.holding():
+            e.follow_hand(hand - self.hand_ahead_rad)
 
     def pace(self) -> tuple[float, float]:
         """(angle rate, lead) this step: a pinch's slowed by its squeeze (the same lead in time)."""
