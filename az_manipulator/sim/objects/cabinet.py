@@ -52,9 +52,10 @@ DOOR_RANGE_RAD = (np.pi / 2, np.pi)
 # part of every cabinet stays as it was.
 FLAP_PROBABILITY = {"bottom": 0.3, "top": 0.2}
 # A bottom-hinged door stops lying flat (or just short of it); a top-hinged one (only on the top
-# row: it rises above its hinge) opens past its dead point, so it stays up when let go, as
-# flap-ups on stays do. Their hinge line is on the door's front face, so the panel never turns
-# into the body or below its hinge.
+# row: it rises above its hinge) stops 0.2-0.5 rad past level. It has no stay: its centre of mass
+# stays on the robot's side of the hinge, so let go it falls shut (the joint's friction, 0.05-0.15
+# N m, holds none of its weight) and a robot must hold it up. Their hinge line is on the door's
+# front face, so the panel never turns into the body or below its hinge.
 FLAP_RANGE_RAD = {"bottom": (np.pi / 2 - 0.1, np.pi / 2), "top": (1.75, 2.1)}
 FLAP_STREAM = 1  # the hinge stream's seed is (cabinet seed, this)
 # A bottom hinge at least this high: the opened door lies face down, its handle (standing up to
