@@ -663,12 +663,16 @@ PUSH_DOOR = {"arc": PushDoorArc, "base": PushDoorByBase}
 
 
 # ====================================================================== conditions
-class DoorAjar(CabinetBehaviour, ConditionBehaviour):
-    """Open far enough for the hand to fit between the door and the cabinet front."""
+class DoorCondition(CabinetBehaviour, ConditionBehaviour):
+    """A condition on the door, judged with the policy's config."""
 
     def __init__(self, name, board, cfg):
         self.cfg = cfg
         super().__init__(name, board)
+
+
+class DoorAjar(DoorCondition):
+    """Open far enough for the hand to fit between the door and the cabinet front."""
 
     def holds(self) -> bool:
         return ajar_for_push(self.episode, self.cfg.door)
@@ -700,12 +704,8 @@ def edge_grip_allowed(e, cfg, angle: float) -> bool:
                for p in (geo.out, geo.contact))
 
 
-class DoorCracked(CabinetBehaviour, ConditionBehaviour):
+class DoorCracked(DoorCondition):
     """Ajar enough for an edge grip (``edge_min_gap_m``), less than ``edge_max_rad``, and the hand fits."""
-
-    def __init__(self, name, board, cfg):
-        self.cfg = cfg
-        super().__init__(name, board)
 
     def holds(self) -> bool:
         e, d = self.episode, self.cfg.door
@@ -714,24 +714,16 @@ class DoorCracked(CabinetBehaviour, ConditionBehaviour):
                 and edge_grip_allowed(e, self.cfg, angle))
 
 
-class HoldsLiftedDoor(CabinetBehaviour, ConditionBehaviour):
+class HoldsLiftedDoor(DoorCondition):
     """With ``door.hold_lifted``: the hand holds a door hinged at its top edge (let go, it falls shut)."""
-
-    def __init__(self, name, board, cfg):
-        self.cfg = cfg
-        super().__init__(name, board)
 
     def holds(self) -> bool:
         e = self.episode
         return bool(self.cfg.door.hold_lifted and e.touched and e.hinge is not None and e.hinge.at_top)
 
 
-class DoorOpen(CabinetBehaviour, ConditionBehaviour):
+class DoorOpen(DoorCondition):
     """At its goal angle, or stopped at its limit while being led."""
-
-    def __init__(self, name, board, cfg):
-        self.cfg = cfg
-        super().__init__(name, board)
 
     def holds(self) -> bool:
         e = self.episode
