@@ -10,7 +10,8 @@
   after every attempt failed the tree starts over, so the whole episode is used.
 
 Both let go (or keep holding, paper drawer) and hold still once open: success needs the link
-static for 10 steps.
+static for 10 steps. The default door keeps holding a door hinged at its top edge (a flap-up let
+go falls shut).
 """
 from __future__ import annotations
 
