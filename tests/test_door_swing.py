@@ -166,7 +166,7 @@ def test_closed_fingers_forced_open_on_a_drop_front_let_go_before_it_traps_them(
     end. Forced 1 cm open past their narrowest with the door past 45 deg, the swing fails while the
     hand can still let go (the door's weight carries it on; let go at 0.34 rad, a damped one crept).
     A side door's fingers forced open are no trap."""
-    assert DROP_FRONT.at_bottom and not O.Hinge(-0.25, 0.0, 1.0, 0.45, axis="y", z_m=0.7).at_bottom
+    assert DROP_FRONT.at_bottom and not FLAP_UP.at_bottom
     board, swing = swing_on_board(door_cfg(wedge_open_m=wedge_open_m), 0.054)
     if bottom:
         swing.episode.hinge = DROP_FRONT
