@@ -355,3 +355,62 @@ def test_flap_stream_leaves_every_other_part_as_it_was(monkeypatch):
             if a.name not in flaps:
                 assert a == b, a.name
     assert changed >= 1
+
+
+MOUNTED = [(e.model_id, name) for e in ALL_ENTRIES for name in splits.generate(e).meta["mounted_handles"]]
+
+
+def test_some_bars_of_both_kinds_and_both_splits_sit_on_a_mount_plate():
+    kinds = {(model_id.split("-")[0], model_id.split("-")[1]) for model_id, _ in MOUNTED}
+    assert kinds == {(k, s) for k in ("drawer", "door") for s in ("train", "test")}
+
+
+@pytest.mark.parametrize("model_id,name", MOUNTED)
+def test_a_mount_plate_lies_nearly_flush_under_its_bar_and_runs_past_it(specs, model_id, name):
+    """A bar on a mount: the plate is a handle part a few mm proud of the front, inside the
+    front's face, longer than the bar's posts' span; the posts stand on it, the bar off it by
+    the bar's own standoff (not less: the fingers still fit behind it)."""
+    _, spec = specs[model_id]
+    assert spec.meta["handle_styles"][name] in ("horizontal_bar", "vertical_bar")
+    link = next(lk for lk in spec.links if lk.name == name)
+    box = {p.name: world_aabb(p, np.eye(4)) for p in link.parts}
+    front_lo, front_hi = box["drawer_front" if "drawer_front" in box else "door_panel"]
+    plate_lo, plate_hi = box["handle_mount"]
+    face_x = front_lo[0]
+    proud = face_x - plate_lo[0]
+    assert cabinet.MOUNT_PROUD_M[0] - 1e-9 <= proud <= cabinet.MOUNT_PROUD_M[1] + 1e-9
+    assert plate_hi[0] == pytest.approx(face_x + 0.001)
+    assert np.all(plate_lo[1:] >= front_lo[1:] - 1e-9) and np.all(plate_hi[1:] <= front_hi[1:] + 1e-9)
+    posts = [box[n] for n in box if n.startswith("handle_post_")]
+    along = int(np.argmax(np.ptp([(lo + hi) / 2 for lo, hi in posts], axis=0)))
+    span = max(hi[along] for _, hi in posts) - min(lo[along] for lo, _ in posts)
+    assert plate_hi[along] - plate_lo[along] > span
+    assert all(hi[0] == pytest.approx(plate_lo[0] + 0.001) for _, hi in posts)  # 1 mm into the plate
+    assert plate_lo[0] - box["handle_bar"][1][0] >= cabinet.LOW_STANDOFF_M[0] - 1e-9
+
+
+def test_mount_stream_leaves_every_other_part_as_it_was(monkeypatch):
+    """Mount plates draw from a stream of their own: with none, every unmounted link comes out
+    part for part the same, and a mounted one differs only by its bar and posts moved out by the
+    plate's proud and the plate itself."""
+    entries = splits.cabinet_models("drawer", "test") + splits.cabinet_models("door", "test")
+    mounted = {e.model_id: splits.generate(e) for e in entries}
+    monkeypatch.setattr(cabinet, "MOUNT_PROBABILITY", 0.0)
+    changed = 0
+    for e in entries:
+        bare, spec = splits.generate(e), mounted[e.model_id]
+        assert bare.meta["mounted_handles"] == []
+        for a, b in zip(bare.links, spec.links, strict=True):
+            if a.name not in spec.meta["mounted_handles"]:
+                assert a == b, a.name
+                continue
+            changed += 1
+            plate = next(p for p in b.parts if p.name == "handle_mount")
+            proud = (plate.pose.p[0] + plate.shape.half_size[0] - 0.001) - (plate.pose.p[0] - plate.shape.half_size[0])
+            for pa, pb in zip(a.parts, [p for p in b.parts if p is not plate], strict=True):
+                if pa.name == "handle_bar" or pa.name.startswith("handle_post_"):
+                    assert pa.shape == pb.shape
+                    np.testing.assert_allclose(np.subtract(pa.pose.p, pb.pose.p), (proud, 0.0, 0.0), atol=1e-12)
+                else:
+                    assert pa == pb, pa.name
+    assert changed >= 2

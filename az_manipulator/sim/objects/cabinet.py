@@ -26,7 +26,8 @@ their handles and nothing but legs below them.
 
 The ranges follow what real models have and earlier versions lacked (``scripts/object_stats.py``
 measured the gap): door ranges up to pi, bars and knobs that stand only a few millimetres off the front,
-small knobs, door handles right at the free edge, low cabinets.
+small knobs, door handles right at the free edge, low cabinets, and bars on a mount plate nearly
+flush with the front that runs past the bar (``meta["mounted_handles"]``; a refrigerator's grip).
 """
 from __future__ import annotations
 
@@ -58,6 +59,17 @@ FLAP_PROBABILITY = {"bottom": 0.3, "top": 0.2}
 # front face, so the panel never turns into the body or below its hinge.
 FLAP_RANGE_RAD = {"bottom": (np.pi / 2 - 0.1, np.pi / 2), "top": (1.75, 2.1)}
 FLAP_STREAM = 1  # the hinge stream's seed is (cabinet seed, this)
+# A bar on a mount plate (a refrigerator's grip, a furniture pull on a back plate): the plate lies
+# nearly flush with the front (standing MOUNT_PROUD_M off it), runs MOUNT_EXTRA_M farther than the
+# bar's posts in all (shared between its two ends), and is MOUNT_WIDTH_RATIO of the bar's thickness
+# wide. The plate is part of the handle, as on real models, so a handle mask holds grip and plate.
+# Drawn from a stream of its own for every moving link, so every other part stays as it was.
+MOUNT_PROBABILITY = 0.2
+MOUNT_PROUD_M = (0.002, 0.008)  # the real refrigerator's strip: 4 mm
+MOUNT_EXTRA_M = (0.04, 0.35)  # the real refrigerator's: a 46 cm strip under a 16 cm grip
+MOUNT_WIDTH_RATIO = (1.3, 2.5)
+MOUNT_EDGE_MARGIN_M = 0.003  # the plate stops this short of the front's edges
+MOUNT_STREAM = 2
 # A bottom hinge at least this high: the opened door lies face down, its handle (standing up to
 # 7.5 cm off the front) under it, above the floor.
 FLAP_MIN_BOTTOM_HINGE_M = 0.1
@@ -232,6 +244,7 @@ def generate_cabinet(seed: int, kind: str, scale: float, num_target_links: int) 
     spec = ArticulationSpec(name=f"cabinet_{kind}_{seed}", links=[body], joints=[], density=500.0, friction=1.0)
     flaps = np.random.default_rng([seed, FLAP_STREAM]) if kind == "door" else None
     handle_styles, hinge_sides, targets = _add_moving_links(rng, spec, rows, dims, style, flaps)
+    mounted = _mount_bars(np.random.default_rng([seed, MOUNT_STREAM]), spec, handle_styles)
 
     target_joints = [spec.joint_of(name).name for name in targets]
     spec.meta = {
@@ -243,6 +256,7 @@ def generate_cabinet(seed: int, kind: str, scale: float, num_target_links: int) 
         "target_joints": target_joints,
         "handle_styles": handle_styles,
         "hinge_sides": hinge_sides,
+        "mounted_handles": mounted,
         "size_xyz": [outer.depth, outer.width, outer.height],
         "layout": "table" if style.table is not None else "cabinet",
         "rows": [r.content if r.content != "doors" else f"doors{r.n_doors}" for r in rows],
@@ -754,3 +768,60 @@ def _knob_handle(face_x: float, centre_yz, size: _HandleSize, color: Color) -> l
         disc_len = float(min(0.015, r))
         knob = _rod("handle_knob", (face_x - size.standoff - disc_len / 2, yc, zc), "x", r, disc_len, color)
     return [post, knob]
+
+
+# --------------------------------------------------------------------------------------------
+# Mount plates
+# --------------------------------------------------------------------------------------------
+BAR_STYLES = ("horizontal_bar", "vertical_bar")
+FRONT_PARTS = ("drawer_front", "door_panel")
+
+
+def _mount_bars(rng: np.random.Generator, spec: ArticulationSpec, handle_styles: dict[str, str]) -> list[str]:
+    """Put some bars on a mount plate (MOUNT_PROBABILITY); return the links so changed. Every
+    moving link draws the same numbers whether it is changed or not."""
+    mounted = []
+    for link in spec.links[1:]:
+        draw = (rng.random(), rng.uniform(*MOUNT_PROUD_M), rng.uniform(*MOUNT_EXTRA_M), rng.random(),
+                rng.uniform(*MOUNT_WIDTH_RATIO))
+        if handle_styles.get(link.name) in BAR_STYLES and draw[0] < MOUNT_PROBABILITY:
+            link.parts = _on_mount_plate(link.parts, *(float(v) for v in draw[1:]))
+            mounted.append(link.name)
+    return mounted
+
+
+def _on_mount_plate(parts: list[Part], proud: float, extra: float, low_share: float,
+                    width_ratio: float) -> list[Part]:
+    """``parts`` with the bar and its posts moved ``proud`` off the front onto a plate that far
+    proud: ``extra`` longer than the posts' span (``low_share`` of it past the lower end),
+    ``width_ratio`` times the bar's thickness wide, kept inside the front's face."""
+    front = next(p for p in parts if p.name in FRONT_PARTS)
+    bar = next(p for p in parts if p.name == "handle_bar")
+    posts = [p for p in parts if p.name.startswith("handle_post_")]
+    lo_f, hi_f = _box_bounds(front)
+    face_x = lo_f[0]  # fronts face -x
+    ends = np.array([q.pose.p for q in posts])
+    along = int(np.argmax(np.ptp(ends, axis=0)))  # 1: a horizontal bar (y), 2: a vertical one (z)
+    across = 3 - along
+    thickness = 2 * (bar.shape.radius if isinstance(bar.shape, Cylinder) else bar.shape.half_size[0])
+    lo, hi = np.empty(3), np.empty(3)
+    lo[0], hi[0] = face_x - proud, face_x + 0.001  # 1 mm into the front, as posts and lips are
+    post_r = posts[0].shape.radius
+    lo[along] = ends[:, along].min() - post_r - extra * low_share
+    hi[along] = ends[:, along].max() + post_r + extra * (1.0 - low_share)
+    half_w = max(width_ratio * thickness, 2 * post_r + 0.004) / 2
+    centre = float(bar.pose.p[across])
+    lo[across], hi[across] = centre - half_w, centre + half_w
+    for k in (along, across):  # inside the front's face
+        lo[k] = max(lo[k], lo_f[k] + MOUNT_EDGE_MARGIN_M)
+        hi[k] = min(hi[k], hi_f[k] - MOUNT_EDGE_MARGIN_M)
+    plate = _box("handle_mount", lo, hi, bar.color)
+    moved = [replace(p, pose=replace(p.pose, p=(p.pose.p[0] - proud, p.pose.p[1], p.pose.p[2])))
+             if p is bar or any(p is q for q in posts) else p for p in parts]
+    return moved + [plate]
+
+
+def _box_bounds(part: Part) -> tuple[np.ndarray, np.ndarray]:
+    """Corners of an axis-aligned box part (link frame)."""
+    c, h = np.asarray(part.pose.p, float), np.asarray(part.shape.half_size, float)
+    return c - h, c + h
