@@ -24,8 +24,9 @@ def run_close(board, close, widths):
 CREEPING = [0.078, 0.076, 0.074, 0.073, 0.072, 0.071, 0.0698, 0.0685]  # 1-1.3 mm a step from step 3 on
 
 
-def test_fingers_creeping_shut_after_close_steps_back_the_hand_off():
-    cfg = door_cfg()
+@pytest.mark.parametrize("task", ["OpenCabinetDoor", "OpenCabinetDrawer"])
+def test_fingers_creeping_shut_after_close_steps_back_the_hand_off(task):
+    cfg = CabinetPolicyConfig.load(task, "default")
     m = cfg.motion
     assert m.unjam_dragging
     board, close = close_on_board(cfg)
@@ -69,8 +70,7 @@ def test_fingers_stopped_far_wider_than_the_part_are_held_off_it():
     assert not close.jammed() and close.done()
 
 
-@pytest.mark.parametrize("task,variant", [("OpenCabinetDoor", "paper"), ("OpenCabinetDrawer", "default"),
-                                          ("OpenCabinetDrawer", "paper")])
+@pytest.mark.parametrize("task,variant", [("OpenCabinetDoor", "paper"), ("OpenCabinetDrawer", "paper")])
 def test_where_off_creeping_fingers_close_where_the_grasp_put_them(task, variant):
     cfg = CabinetPolicyConfig.load(task, variant)
     assert not cfg.motion.unjam_dragging

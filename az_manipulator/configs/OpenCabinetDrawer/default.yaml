@@ -88,7 +88,9 @@ motion:
   close_steps: 6
   unjam_m: 0.008              # fingertips stuck on the front: back off up to 8 mm, 2 mm a step
   unjam_step_m: 0.002         # (a real drawer's bar 6 mm off its front: the pull then held, 0.2 -> 1.0 open)
-  unjam_dragging: false       # (not measured on drawers)
+  unjam_dragging: true        # ... or stopped or creeping shut 15 mm wider than the handle after close_steps
+                              # (drawer-test-009 level 86: 78 -> 54 mm in 9 steps on a 22 mm knob, the pull freed
+                              # them and they closed in front of it; with this on, the first pull held)
   release_steps: 4
   min_hold_width_m: 0.004     # the thinnest handle part is ~8 mm; an empty grip closes to 0
   backoff_m: 0.10
