@@ -23,7 +23,7 @@ GRASP_ARGS = dict(finger_clearance=0.012, hook_clearance=0.004, tip_clearance=0.
 # oracle fails them: a small knob it hooks (drawer level 5: the fingers close on the post) and an
 # edge pull on a door opening to 2.5 rad (door level 27: not open in 200 steps).
 DRAWER_LEVELS = [4, 7, 11]  # drawer-test-007 horizontal bar (hook), -009 edge pull (pinch), -001 knob (pinch)
-DOOR_LEVELS = [21, 0, 5]  # door-test-003 vertical bar (hook), -008 knob (pinch), -006 horizontal bar (pinch)
+DOOR_LEVELS = [21, 0, 5]  # door-test-003 vertical bar (hook), -008 knob (pinch), -006 horizontal bar on a plate (pinch)
 
 
 # ---------------------------------------------------------------------------------- geometry
@@ -51,6 +51,20 @@ def test_horizontal_bar_is_hooked_from_the_front_with_fingers_closing_vertically
         assert p[0] + PAD_REAR_Z > bar_front  # the pads end behind the bar ...
         assert p[0] + PAD_TIP_Z < face  # ... and the fingertips stop short of the front
         assert np.allclose(p[1:], bar.pose.p[1:])
+
+
+def test_fingertips_stop_short_of_the_mount_plate_a_bar_stands_on():
+    """door-test-006's bar stands on a mount plate: the plate, not the door's face behind it, is
+    where the fingertips must stop (a hook planned against the face closed on the bar)."""
+    spec = cabinet_spec("door-test-006")
+    assert "door_0" in spec.meta["mounted_handles"]
+    parts = handle_parts(spec, "door_0")
+    plate = next(p for p in parts if p.name == "handle_mount")
+    plate_front = plate.pose.p[0] - plate.shape.half_size[0]
+    assert handle_grasp.surface_behind_x(parts) == pytest.approx(plate_front)
+    assert front_face_x(parts) > plate_front + 0.001  # the face is farther back
+    for g in handle_grasps(spec, "door_0", **GRASP_ARGS):
+        assert g.tcp_in_link[0, 3] + PAD_TIP_Z <= plate_front - GRASP_ARGS["tip_clearance"] + 1e-9
 
 
 def test_vertical_bar_closes_horizontally_and_edge_pull_is_pinched():

@@ -66,8 +66,17 @@ def main_part(parts: list[Part]) -> Part:
 
 
 def front_face_x(parts: list[Part]) -> float:
-    """x of the front face the handle is mounted on: posts and lips reach 1 mm into it."""
+    """x of the front face the handle is mounted on: posts, lips and mount plates reach 1 mm into it."""
     return max(float(np.asarray(p.pose.p)[0] + part_half_extents(p)[0]) for p in parts) - 0.001
+
+
+def surface_behind_x(parts: list[Part]) -> float:
+    """x of the surface right behind the handle, which the fingertips must stop short of: a mount
+    plate's front where the bar stands on one (the generator's ``handle_mount``), else the front face."""
+    plates = [p for p in parts if p.name == "handle_mount"]
+    if plates:
+        return min(float(np.asarray(p.pose.p)[0] - part_half_extents(p)[0]) for p in plates)
+    return front_face_x(parts)
 
 
 def tcp_rotation(close_axis: np.ndarray) -> np.ndarray:
@@ -89,13 +98,14 @@ def handle_grasps(spec: ArticulationSpec, link_name: str, finger_clearance: floa
     fingers close along +-y of the TCP).
 
     ``hook_clearance``: gap between the handle's front and the pads' rear faces in a hook grasp;
-    ``tip_clearance``: gap the fingertips keep from the front face.
+    ``tip_clearance``: gap the fingertips keep from the surface behind the handle (the front face,
+    or the mount plate a bar stands on).
     """
     parts = handle_parts(spec, link_name)
     part = main_part(parts)
     centre = np.asarray(part.pose.p, float)
     half = part_half_extents(part)
-    face_x = front_face_x(parts)
+    face_x = surface_behind_x(parts)
     tip_limit_x = face_x - tip_clearance - PAD_TIP_Z  # the deepest the TCP may go
     # Close across the handle's thinner side (a horizontal bar: vertically). A round knob:
     # horizontally, so that the pads' 17 mm width lies vertically; a door's knob moves sideways
