@@ -35,7 +35,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .spec import ArticulationSpec, Box, Cylinder, JointSpec, LinkSpec, Part, Pose, Sphere, quat_about
+from .spec import (ArticulationSpec, Box, Cylinder, JointSpec, LinkSpec, Part, Pose, Sphere,
+                   enclosing_half_extents, quat_about)
 
 KINDS = ("drawer", "door")
 HANDLE_STYLES = ("horizontal_bar", "vertical_bar", "knob", "edge_pull")
@@ -798,7 +799,8 @@ def _on_mount_plate(parts: list[Part], proud: float, extra: float, low_share: fl
     front = next(p for p in parts if p.name in FRONT_PARTS)
     bar = next(p for p in parts if p.name == "handle_bar")
     posts = [p for p in parts if p.name.startswith("handle_post_")]
-    lo_f, hi_f = _box_bounds(front)
+    front_half = enclosing_half_extents(front.shape)  # fronts are unrotated boxes
+    lo_f, hi_f = np.asarray(front.pose.p) - front_half, np.asarray(front.pose.p) + front_half
     face_x = lo_f[0]  # fronts face -x
     ends = np.array([q.pose.p for q in posts])
     along = int(np.argmax(np.ptp(ends, axis=0)))  # 1: a horizontal bar (y), 2: a vertical one (z)
@@ -819,9 +821,3 @@ def _on_mount_plate(parts: list[Part], proud: float, extra: float, low_share: fl
     moved = [replace(p, pose=replace(p.pose, p=(p.pose.p[0] - proud, p.pose.p[1], p.pose.p[2])))
              if p is bar or any(p is q for q in posts) else p for p in parts]
     return moved + [plate]
-
-
-def _box_bounds(part: Part) -> tuple[np.ndarray, np.ndarray]:
-    """Corners of an axis-aligned box part (link frame)."""
-    c, h = np.asarray(part.pose.p, float), np.asarray(part.shape.half_size, float)
-    return c - h, c + h
