@@ -150,13 +150,29 @@ def test_a_flap_up_held_open_is_held_up_where_the_robot_stands(hold_lifted, hing
     assert np.allclose(sent.q_hold, q + 0.05)
 
 
-@pytest.mark.parametrize("task,variant,has_hold", [(DOOR, "default", True), (DOOR, "paper", False),
-                                                   ("OpenCabinetDrawer", "default", False)])
-def test_only_the_default_door_tree_holds_a_lifted_door_at_the_end(task, variant, has_hold):
+@pytest.mark.parametrize("task,variant,releases,where_it_is", [(DOOR, "default", False, True),
+                                                               (DOOR, "paper", False, False),
+                                                               ("OpenCabinetDrawer", "default", True, None)])
+def test_the_default_door_tree_keeps_hold_of_the_open_door_where_the_hand_is(task, variant, releases, where_it_is):
+    """Default doors: no let-go at the end, the joints held where they are (a door let go after a
+    swing past its goal rebounded and stood still too late; a flap-up let go falls shut; a target
+    led ahead would push on). The paper's tree holds where the joints were last sent; drawers let go."""
     cfg = CabinetPolicyConfig.load(task, variant)
+    nodes = [n for b in finish_steps(FeatureBoard(), FakeRobot(), cfg) for n in b.iterate()]
+    names = [n.name for n in nodes]
+    assert ("OpenFingersAfterOpen" in names) == releases
+    if not releases:
+        (hold,) = [n for n in nodes if n.name == "HoldOpen"]
+        assert isinstance(hold, HoldStill) and hold.fingers == "close" and hold.where_it_is == where_it_is
+
+
+@pytest.mark.parametrize("variant,has_hold", [("default", True), ("paper", False)])
+def test_a_door_tree_that_lets_go_at_the_end_still_holds_a_lifted_door(variant, has_hold):
+    cfg = CabinetPolicyConfig.load(DOOR, variant)
+    cfg.tree.release_at_end = True
     names = [n.name for b in finish_steps(FeatureBoard(), FakeRobot(), cfg) for n in b.iterate()]
     assert ("HoldsLiftedDoor" in names) == has_hold
-    assert ("HoldStill" in names or "HoldOpen" in names)
+    assert "HoldStill" in names
 
 
 @pytest.mark.parametrize("wedge_open_m,bottom,fires", [(0.01, True, True), (0.0, True, False), (0.01, False, False)])
@@ -371,6 +387,30 @@ def test_a_door_angle_that_jumps_in_one_step_is_a_misreading():
     assert e.progress == pytest.approx(0.83, abs=0.02)
     e._update_progress(panel(1.7))
     assert e.progress == pytest.approx(1.7, abs=0.02)
+
+
+@pytest.mark.parametrize("width", [0.7, 0.4, 0.245, 0.15])
+def test_the_push_presses_with_the_whole_hand_on_the_back_face_and_not_too_near_the_hinge(width):
+    """The contact lies ``push_inset_m`` in from the free edge, so that the hand behind the TCP
+    (``HAND_BOX_TCP``, 13 cm along the approach) stays on the back face; a narrow door is pushed
+    no nearer its hinge than ``push_min_radius_fraction`` of its width. The paper variant keeps
+    the 6 cm inset it was measured with."""
+    from az_manipulator.robot_geometry import HAND_BOX_TCP
+    d = door_cfg().door
+    hand_behind_tcp = -HAND_BOX_TCP[0][2]
+    assert d.push_inset_m >= hand_behind_tcp - 0.01 - 1e-9  # at most 1 cm of the hand past the free edge
+    assert 0.5 <= d.push_min_radius_fraction < 1.0
+    h = O.Hinge(-0.25, 0.4, -1.0, width)
+    geo = O.PushGeometry(h, np.array([-0.3, 0.4 - width + 0.05, 0.5]), d)
+    r = (geo.contact[1] - h.y_m) / h.open_sign  # along the closed panel, from the hinge
+    f = d.push_min_radius_fraction
+    assert r == pytest.approx(max(width - d.push_inset_m, f * width))
+    if width >= d.push_inset_m / (1.0 - f):
+        assert width - r == pytest.approx(d.push_inset_m)  # a wide door: the inset
+    else:
+        assert r == pytest.approx(f * width) and width - r < d.push_inset_m  # a narrow one
+    paper = door_cfg("paper").door
+    assert (paper.push_inset_m, paper.push_min_radius_fraction) == (0.06, 0.0)
 
 
 @pytest.mark.parametrize("bottom", [True, False])

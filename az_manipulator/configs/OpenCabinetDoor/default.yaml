@@ -104,7 +104,9 @@ tree:
   pull_steps: 90              # (drawer only)
   max_attempts: 3
   retry_whole_task: true
-  release_at_end: true
+  release_at_end: false       # keep hold of the open door (let go and backed off, a door swung past its goal
+  hold_where_it_is: true      # rebounded and stood still too late), the joints where they are (a target led
+                              # ahead would push on; a flap-up let go falls shut)
 door:
   swing: arc                  # the hand follows an arc about the hinge, whole-body IK
   panel_thickness_m: 0.02     # hinge line this far behind the door's front face (panels: 15-25 mm)
@@ -158,7 +160,11 @@ door:
   push_min_rad: 0.45          # ~26 deg: the hand fits between the door and the cabinet front ...
   push_min_gap_m: 0.10        # ... or sooner on a wider door: its free edge this far out (a 22 cm door's at 0.45 rad;
                               # a 56 cm microwave door's pinch slipped at 0.25-0.40 rad, and re-grasping took 60 steps)
-  push_inset_m: 0.06
+  push_inset_m: 0.12          # the hand lies along the back face, 13 cm of it behind the TCP (HAND_BOX_TCP): at
+                              # 0.06 half of it stood past the free edge, and pushing a real fridge door (0 to pi)
+                              # its outer end slid onto the edge's corner at 2.37 rad, pressing towards the hinge
+  push_min_radius_fraction: 0.66 # ... but a narrow door no nearer its hinge than 2/3 of its width (at its middle a
+                              # 0.18 m training door's push stalled at 2.09 rad, which read as its limit)
   push_offset_m: 0.035
   push_out_m: 0.06            # the hand clears the free edge by this (a slip leaves the ajar door
                               # ~50 steps to open and hold: a short way round)

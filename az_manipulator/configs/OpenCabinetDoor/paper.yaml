@@ -29,6 +29,7 @@ motion:
   cartesian_turn_rad_s: 1.5
 tree:
   release_at_end: false       # keep holding once open
+  hold_where_it_is: false     # ... where the joints were last sent
 door:
   hinges: vertical            # the seed's doors all turned about a side edge
   goal_rad: 1.95              # as the seed-faithful tree was measured (default: 0.9 pi)
@@ -46,6 +47,8 @@ door:
   lever_weight: 0.0           # the seed's ranking (distance from the handle's centre)
   limit_needs_grip: false     # the seed took any stall past its angle for the limit
   push_out_m: 0.10
+  push_inset_m: 0.06          # as the seed-faithful tree was measured (default: the whole hand on the back face)
+  push_min_radius_fraction: 0.0
   push: base                  # the seed: pry with the base, arm frozen
   push_lead_m: 0.0            # (the seed's lead: an angle)
   push_min_gap_m: 0.0         # the seed pried past its ajar angle alone

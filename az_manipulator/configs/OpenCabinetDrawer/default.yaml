@@ -104,6 +104,7 @@ tree:
   max_attempts: 3
   retry_whole_task: true
   release_at_end: true
+  hold_where_it_is: false     # (read with release_at_end: false)
 drawer:
   pull: whole_body            # TCP line target, whole-body IK
   pull_speed_m_s: 0.25

@@ -22,6 +22,7 @@ motion:
   unjam_dragging: false
 tree:
   release_at_end: false       # keep holding once open
+  hold_where_it_is: false     # ... where the joints were last sent
 drawer:
   pull: base                  # the seed: drive the base back, arm frozen
   pinch_pull: false           # the seed pulled every grasp alike

@@ -215,7 +215,8 @@ class DoorParams:
     push_min_rad: float  # the hand fits behind the door's free edge beyond this angle ...
     push_min_gap_m: float  # ... or once the free edge stands this far out of the closed front (a wide
     # door's gap opens at a smaller angle; 0: the angle alone)
-    push_inset_m: float  # push this far in from the free edge
+    push_inset_m: float  # push this far in from the free edge ...
+    push_min_radius_fraction: float  # ... but no nearer the hinge than this fraction of the door's width
     push_offset_m: float  # TCP this far off the door's back face
     push_out_m: float  # go round: first this far beyond the free edge (radially)
     push_speed_rad_s: float
@@ -252,7 +253,9 @@ class TreeParams:
     pull_steps: int  # drawer: budget of the pull
     max_attempts: int  # grasp attempts in all (RetryWithNextGrasp)
     retry_whole_task: bool  # after every attempt failed, start over (uses the whole episode)
-    release_at_end: bool  # once open, let go and back off (else keep holding, fingers closed)
+    release_at_end: bool  # once open, let go and back off (else keep holding, fingers closed ...)
+    hold_where_it_is: bool  # ... the joints where they are (else where last sent: a target led ahead of
+    # a door pushes or pulls on after it is open)
 
 
 @dataclass

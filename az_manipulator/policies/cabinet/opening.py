@@ -164,6 +164,13 @@ def door_angle(link_pts: np.ndarray, hinge: Hinge, closed_direction: float, min_
     return float(hinge.open_sign * turn_between(closed_direction, now))
 
 
+def push_radius_m(width_m: float, d: DoorParams) -> float:
+    """Where the push presses, from the hinge: ``push_inset_m`` in from the free edge, but never
+    nearer the hinge than ``push_min_radius_fraction`` of the width (the force a turn needs grows
+    as 1 / radius)."""
+    return max(width_m - d.push_inset_m, d.push_min_radius_fraction * width_m)
+
+
 class PushGeometry:
     """Points behind the door's free edge, in the closed door's frame, turned to the door's angle.
     A side door is pushed at its handle's height; a flap (hinged at its bottom or top edge) across
@@ -179,7 +186,7 @@ class PushGeometry:
         # The hand points along the panel towards the hinge, its wide side along the edge (fits the gap).
         self.side = point(front - d.push_out_m, h.width_m + d.push_out_m)
         self.out = point(h.x_m + d.push_offset_m, h.width_m + d.push_out_m)
-        self.contact = point(h.x_m + d.push_offset_m, h.width_m - d.push_inset_m)
+        self.contact = point(h.x_m + d.push_offset_m, push_radius_m(h.width_m, d))
         self.R_WG_closed = grasp_rotation(inward, along, None)
 
     @staticmethod

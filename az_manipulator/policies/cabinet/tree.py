@@ -39,7 +39,7 @@ def _grasp(board, robot, cfg) -> list:
 
 def finish_steps(board, robot, cfg) -> list:
     if not cfg.tree.release_at_end:
-        return [HoldStill("HoldOpen", board, robot, cfg, fingers="close")]
+        return [HoldStill("HoldOpen", board, robot, cfg, fingers="close", where_it_is=cfg.tree.hold_where_it_is)]
     release = [let_go(board, robot, cfg, "AfterOpen"), HoldStill("HoldStill", board, robot, cfg)]
     if cfg.door is None or not cfg.door.hold_lifted:
         return release
