@@ -12,6 +12,7 @@ from az_manipulator.policies.cabinet.behaviours import FINGER_WIDTH, IK_RESULT, 
 from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
 from az_manipulator.policies.cabinet.episode import EPISODE_KEY, CabinetEpisode
 from az_manipulator.policies.cabinet.tree import finish_steps
+from az_manipulator.robot_geometry import HAND_BOX_TCP
 from az_manipulator.policies.cabinet.opening_behaviours import (DoorAjar, FingerWatch, HoldsLiftedDoor, SwingDoorArc,
                                                                 pinch_pace, push_lead_rad)
 from py_trees.common import Status
@@ -395,7 +396,6 @@ def test_the_push_presses_with_the_whole_hand_on_the_back_face_and_not_too_near_
     (``HAND_BOX_TCP``, 13 cm along the approach) stays on the back face; a narrow door is pushed
     no nearer its hinge than ``push_min_radius_fraction`` of its width. The paper variant keeps
     the 6 cm inset it was measured with."""
-    from az_manipulator.robot_geometry import HAND_BOX_TCP
     d = door_cfg().door
     hand_behind_tcp = -HAND_BOX_TCP[0][2]
     assert d.push_inset_m >= hand_behind_tcp - 0.01 - 1e-9  # at most 1 cm of the hand past the free edge

@@ -144,7 +144,8 @@ door:
   lift_at_pinch_pace: true    # a flap-up (hinged at its top edge) is lifted as a pinch turns a door: at the
                               # full pace and lead a knob slid out of the fingers at 1.1-1.8 rad (training
                               # flap-ups: see docs/results, fifteenth round)
-  hold_lifted: true           # and held up once open, where the robot stands (let go, it falls shut)
+  hold_lifted: true           # and held up once open, where the robot stands (let go, it falls shut; read with
+                              # tree.release_at_end: true, else every open door is kept hold of)
   unseen_from_hand: true      # a door out of view in the swing is where the hand holding it says (a flap-up
                               # lifted past 1.45 rad left the cameras' view: its last reading read as its stop)
   arc_yaw_free: true

@@ -166,8 +166,8 @@ def door_angle(link_pts: np.ndarray, hinge: Hinge, closed_direction: float, min_
 
 def push_radius_m(width_m: float, d: DoorParams) -> float:
     """Where the push presses, from the hinge: ``push_inset_m`` in from the free edge, but never
-    nearer the hinge than ``push_min_radius_fraction`` of the width (the force a turn needs grows
-    as 1 / radius)."""
+    nearer the hinge than ``push_min_radius_fraction`` of the width (a narrow door pushed at its
+    middle stalled short of its goal, the stall read as its limit)."""
     return max(width_m - d.push_inset_m, d.push_min_radius_fraction * width_m)
 
 
