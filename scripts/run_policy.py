@@ -4,6 +4,14 @@
     python scripts/run_policy.py --env OpenCabinetDoor-v0 --levels 3,7 --camera-size 200x80 --trace
     python scripts/run_policy.py --env PushChair-v0 --split test --levels 0-9
     python scripts/run_policy.py --env MoveBucket-v0 --levels 3,7 --config paper --json out.json
+    python scripts/run_policy.py --env OpenCabinetDoor-v0 --objects ../shared/partnet-dev/door --model 11178 \
+        --levels 2 --trace-steps
+
+``--objects DIR --model ID`` plays a real model of a folder (as the evaluator's ``--objects``).
+``--trace-steps`` prints every step: the opening (or distance), the base (x, y, yaw) and how far
+it moved, the finger opening, how far the base stands from where the last IK solve put it (the
+base drives at most 0.5 m/s an axis: a growing shortfall means the arm is placed for a base
+that is not there), and the tree's active behaviour.
 
 Per episode: success, steps, the task's final info (opening; or distance to the target, tilt,
 ball in the bucket, ...), the behavior tree's active path, the failure reason, and act() latency
@@ -24,6 +32,8 @@ import numpy as np
 
 import az_manipulator  # noqa: F401  (registers the tasks)
 from az_manipulator.evaluation.levels import parse_levels
+from az_manipulator.obs_format import TASK_ARMS, qpos_from_agent
+from az_manipulator.robot_geometry import BASE_XY, BASE_XY_YAW, finger_width
 
 POLICIES = {"OpenCabinetDrawer-v0": "az_manipulator.policies.cabinet:OpenCabinetDrawerPolicy",
             "OpenCabinetDoor-v0": "az_manipulator.policies.cabinet:OpenCabinetDoorPolicy",
@@ -50,9 +60,30 @@ def _trace_line(steps: int, info: dict, state: str) -> str:
     return f"    step {steps:3d} {shown}  {state}"
 
 
-def run_episode(env, policy, level: int, trace: bool) -> dict:
-    obs, info = env.reset(seed=level)
+def base_shortfall_m(ik_result, q: np.ndarray) -> float | None:
+    """How far the base stands from where the last IK solve put it (None without a solution)."""
+    if ik_result is None or getattr(ik_result, "q", None) is None:
+        return None
+    return float(np.linalg.norm(np.asarray(ik_result.q)[BASE_XY] - q[BASE_XY]))
+
+
+def step_line(steps: int, info: dict, q: np.ndarray, q_prev: np.ndarray | None, ik_result, state: str) -> str:
+    """One ``--trace-steps`` line (see the module's docstring)."""
+    key = next((k for k in TRACE_INFO if k in info), None)
+    shown = f"{key} {float(_value(info[key])):.3f}" if key else ""
+    moved = 0.0 if q_prev is None else float(np.linalg.norm(q[BASE_XY] - q_prev[BASE_XY]))
+    x, y, yaw = q[BASE_XY_YAW]
+    short = base_shortfall_m(ik_result, q)
+    short_txt = "-" if short is None else f"{short * 100:.1f} cm"
+    return (f"    step {steps:3d} {shown}  base ({x:+.3f}, {y:+.3f}, {yaw:+.3f}) moved {moved * 100:.1f} cm  "
+            f"fingers {finger_width(q) * 1000:.1f} mm  base short of IK {short_txt}  {state}")
+
+
+def run_episode(env, policy, level: int, trace: bool, model: str | None = None, trace_steps: bool = False) -> dict:
+    obs, info = env.reset(seed=level, options={"model_id": model} if model else None)
     policy.reset()
+    arms = TASK_ARMS[env.spec.id.split("-")[0]]
+    q_prev = None
     latencies, steps, state = [], 0, None
     terminated = truncated = False
     while not (terminated or truncated):
@@ -61,7 +92,12 @@ def run_episode(env, policy, level: int, trace: bool) -> dict:
         latencies.append(time.perf_counter() - t0)
         obs, _, terminated, truncated, info = env.step(action)
         steps += 1
-        if trace and policy.behavior_state != state:
+        if trace_steps:
+            q = qpos_from_agent(np.asarray(obs["agent"], dtype=np.float64), arms)
+            print(step_line(steps, info, q, q_prev, policy.board.get("ik_result", None), policy.behavior_state),
+                  flush=True)
+            q_prev = q
+        elif trace and policy.behavior_state != state:
             state = policy.behavior_state
             print(_trace_line(steps, info, state), flush=True)
     ms = np.array(latencies) * 1000
@@ -85,10 +121,15 @@ def main() -> None:
     ap.add_argument("--split", default="test", choices=("train", "test"))
     ap.add_argument("--camera-size", default=None, help="WxH, e.g. 200x80 for quick runs (default: 400x160)")
     ap.add_argument("--trace", action="store_true", help="print each change of the tree's active path")
+    ap.add_argument("--trace-steps", action="store_true", help="print every step (see above)")
+    ap.add_argument("--objects", default=None, help="a folder of real models (PartNet-Mobility layout)")
+    ap.add_argument("--model", default=None, help="with --objects: the model id (a subfolder's name) to play")
     ap.add_argument("--json", default=None, help="also write the per-episode results to this file")
     args = ap.parse_args()
+    if args.model and not args.objects:
+        ap.error("--model needs --objects (the folder that holds it)")
 
-    kwargs = {"split": args.split}
+    kwargs = {"split": args.split} if not args.objects else {"objects": args.objects}
     if args.camera_size:
         try:
             kwargs["camera_size"] = tuple(int(v) for v in args.camera_size.lower().split("x"))
@@ -98,7 +139,7 @@ def main() -> None:
     policy = policy_class(args.env)(args.env, config=args.config)
     results = []
     for level in parse_levels(args.levels):
-        r = run_episode(env, policy, level, args.trace)
+        r = run_episode(env, policy, level, args.trace, args.model, args.trace_steps)
         results.append(r)
         infos = " ".join(f"{k} {r[k]}" for k in SCALAR_INFO + FLAG_INFO if k in r)
         print(f"level {level:3d} {r['model']}: success {r['success']} steps {r['steps']} {infos} "
