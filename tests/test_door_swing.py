@@ -10,7 +10,7 @@ from az_manipulator.policies.cabinet import perception as P
 from az_manipulator.planning.ik import IKResult
 from az_manipulator.policies.cabinet.behaviours import FINGER_WIDTH, IK_RESULT, Q, TCP, CloseGripper, HoldStill
 from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
-from az_manipulator.policies.cabinet.episode import EPISODE_KEY, CabinetEpisode
+from az_manipulator.policies.cabinet.episode import EPISODE_KEY, CabinetEpisode, GraspChoice
 from az_manipulator.policies.cabinet.tree import finish_steps
 from az_manipulator.robot_geometry import HAND_BOX_TCP
 from az_manipulator.policies.cabinet.opening_behaviours import (DoorAjar, FingerWatch, HoldsLiftedDoor, SwingDoorArc,
@@ -537,3 +537,45 @@ def test_a_door_out_of_view_in_the_swing_is_where_the_hand_holding_it_says(unsee
         assert not e.stalled(2, swing.cfg.door.stall_rad)
     else:
         assert e.progress == pytest.approx(1.40) and e.stalled(2, swing.cfg.door.stall_rad)
+
+
+@pytest.mark.parametrize("weak_pinch_arm_only,width_m,arm_only", [
+    (True, 0.010, True),   # a 10 mm bar: the arm alone (the base's start jolted such bars out)
+    (True, 0.030, False),  # a firm pinch: the whole body from the start
+    (True, 0.0136, False),  # weak, but its pace (0.36 rad/s) beats the push's: it swings the door itself
+    (True, 0.0, False),    # shut behind a part: a hook, not a pinch
+    (False, 0.010, False)])
+def test_a_weak_pinch_swings_with_the_arm_alone(weak_pinch_arm_only, width_m, arm_only):
+    cfg = door_cfg(weak_pinch_arm_only=weak_pinch_arm_only)
+    assert cfg.door.arc_arm_only_rad == 0.0  # otherwise every swing would start arm-only
+    board, swing = swing_on_board(cfg, width_m)
+    assert swing.arm_only is arm_only
+    if arm_only:
+        assert swing.arm_only_until == np.inf  # until an arm-only solve fails, however far it goes
+
+
+def test_the_weak_pinch_rule_is_the_default_doors_only():
+    assert CabinetPolicyConfig.load("OpenCabinetDoor", "default").door.weak_pinch_arm_only
+    assert not CabinetPolicyConfig.load("OpenCabinetDoor", "paper").door.weak_pinch_arm_only
+
+
+def test_a_weak_pinch_is_told_by_the_part_while_the_fingers_still_close():
+    """The swing may start with the fingers still closing (17.6 mm on a 10 mm bar): the bar's seen
+    extent across the chosen closing line tells the pinch is weak."""
+    cfg = door_cfg()
+    board = FeatureBoard()
+    e = CabinetEpisode(cfg, "door")
+    e.hinge = O.Hinge(-0.25, 0.3, -1.0, 0.55)
+    e.handle = P.HandleEstimate(np.array([-0.29, -0.2, 0.3]), -0.3, -0.25, 0.010, 0.2, 50, True)
+    candidate = P.GraspCandidate(np.array([-0.29, -0.2, 0.3]), np.array([0.0, 1.0, 0.0]),
+                                 np.array([1.0, 0.0, 0.0]), 0.0, "bar")
+    e.choice = GraspChoice(("bar", 0), np.eye(3), candidate)
+    e.progress = 0.0
+    X = np.eye(4)
+    X[:3, 3] = [-0.29, -0.2, 0.3]
+    board.update(**{EPISODE_KEY: e, Q: np.zeros(13), TCP: X, FINGER_WIDTH: 0.0176, "tcp_speed": 0.0})
+    swing = SwingDoorArc("SwingOpen", board, FakeRobot(), cfg, cfg.door.goal_rad)
+    swing.initialise()
+    assert swing.pinched and swing.weak_pinch() and swing.arm_only
+    e.handle = P.HandleEstimate(np.array([-0.29, -0.2, 0.3]), -0.3, -0.25, 0.025, 0.2, 50, True)
+    assert not swing.weak_pinch()  # a 25 mm grip: a firm pinch

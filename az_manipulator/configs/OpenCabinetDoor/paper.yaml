@@ -53,5 +53,6 @@ door:
   push_lead_m: 0.0            # (the seed's lead: an angle)
   push_min_gap_m: 0.0         # the seed pried past its ajar angle alone
   arc_arm_only_rad: 0.0       # (arc only; the seed swings with the base)
+  weak_pinch_arm_only: false
   limit_needs_reach: false    # the seed's stall test
   edge_grip: false            # the seed only pried a door past its ajar angle

@@ -205,6 +205,8 @@ class DoorParams:
     arc_arm_only_rad: float  # arc: the arm alone swings the door up to this angle (the whole-body IK
     # moved the base 10 cm sideways in the first 8 steps of a refrigerator's swing and pulled the
     # pinch off its handle); after an arm-only IK failure, or beyond it, the whole body (0: always)
+    weak_pinch_arm_only: bool  # arc: a pinch too weak to swing the door itself (weak_pinch_to_push: handed to
+    # the push once ajar) cracks it with the arm alone (the base's start jolted thin bars out of the fingers)
     limit_needs_reach: bool  # arc swing and push: a stall is the door's limit only while the last IK
     # solve reached the led target (a robot stuck at an unreachable target stalls the door too)
     base_speed_m_s: float  # swing/push base: drive speed

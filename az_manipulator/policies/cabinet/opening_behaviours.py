@@ -333,11 +333,17 @@ class SwingDoor(OpeningMotion):
         the push (pushing needs no grip)."""
         e, d = self.episode, self.cfg.door
         rate = self.pace()[0]
-        if not (d.weak_pinch_to_push and self.pinched and self.squeeze < 1.0 and rate < d.push_pace_rad_s
-                and ajar_for_push(e, d)):
+        if not (self.too_weak_to_swing(self.squeeze) and ajar_for_push(e, d)):
             return None
         return (f"a weak pinch ({self.read(FINGER_WIDTH) * 1000:.1f} mm, {self.squeeze:.0%} of the pace: {rate:.2f} "
                 f"rad/s) opened the door to {e.progress or 0.0:.2f} rad: the push takes it")
+
+    def too_weak_to_swing(self, squeeze: float) -> bool:
+        """With ``door.weak_pinch_to_push``: a pinch whose ``squeeze`` slows it below what a push
+        averages (``push_pace_rad_s``), to be handed to the push once the door is ajar."""
+        d = self.cfg.door
+        return (d.weak_pinch_to_push and self.pinched and squeeze < 1.0
+                and self.speed_rad_s * squeeze < d.push_pace_rad_s)
 
     def failure(self) -> str | None:
         return self.cracked() or super().failure() or self.handed_to_push()
@@ -444,10 +450,20 @@ class SwingDoorArc(_LedByIk, SwingDoor):
     def start(self) -> None:
         super().start()
         # This swing still moves the arm alone (a crack: the base's jolt pulled thin pinches off).
-        self.arm_only = self.cfg.door.arc_arm_only_rad > 0 or self.cracking
-        self.arm_only_until = np.inf if self.cracking else self.cfg.door.arc_arm_only_rad
+        d = self.cfg.door
+        self.weak_arm_only = d.weak_pinch_arm_only and self.weak_pinch()
+        self.arm_only = d.arc_arm_only_rad > 0 or self.cracking or self.weak_arm_only
+        self.arm_only_until = np.inf if self.cracking or self.weak_arm_only else d.arc_arm_only_rad
         self.asked_arm_only = False  # the last command was an arm-only one
         self.free_about = axis_along_hinge(self.R_WG_closed, self.episode.hinge)
+
+    def weak_pinch(self) -> bool:
+        """At the swing's start: :meth:`too_weak_to_swing`, the squeeze judged by the fingers'
+        opening or the part's seen extent across them, the narrower (the fingers may still be
+        closing as the swing starts)."""
+        across = self.part_width_m()
+        width = self.read(FINGER_WIDTH) if across is None else min(self.read(FINGER_WIDTH), across)
+        return self.too_weak_to_swing(squeeze_factor(self.cfg.door, width))
 
     def command(self) -> MotionCommand:
         if self.cracking and self.fingers.settled_m is None:
@@ -469,8 +485,8 @@ class SwingDoorArc(_LedByIk, SwingDoor):
         if self.asked_arm_only and result is not None and not result.success:
             self.arm_only = False  # out of the arm's reach: the whole body from now on
         self.asked_arm_only = self.arm_only and door < self.arm_only_until
-        # A crack's lead is shorter than the swing's 2 cm tolerance: the arm would not move.
-        tol = self.cfg.motion.grasp_pos_tol_m if self.cracking else None
+        # A crack's or a weak pinch's lead is shorter than the swing's 2 cm tolerance: the arm would not move.
+        tol = self.cfg.motion.grasp_pos_tol_m if self.cracking or (self.weak_arm_only and self.arm_only) else None
         return self.reach_cmd(p_W, R_WG, "close", loose=2.0, yaw=self.cfg.door.arc_yaw_free,
                               arm_only=self.asked_arm_only, free_about=self.free_about, pos_tol=tol)
 
