@@ -153,7 +153,7 @@ door:
                               # its range, not 0.17-0.53) but opened the microwave 7119 0/4 (4/4 without)
   weak_pinch_arm_only: true   # but a pinch too weak to swing the door (handed to the push once ajar) cracks it with
                               # the arm alone (10 mm bars slipped out at 0.03-0.16 rad as the base set off; on
-                              # 13-14 mm bars, which swing the door all the way, the arm alone lost 5 test levels)
+                              # 13-14 mm bars, which swing the door all the way, the arm alone lost 6 test levels)
   limit_needs_reach: true     # a stall is the limit only while the IK reaches the led target
   limit_needs_grip: true      # ... and while the hand is not running on ahead of the door (a pinch
                               # twisting out at 0.7 of the range read as the limit: HoldStill, not open)
