@@ -54,10 +54,14 @@ def _value(v):
     return v.item() if hasattr(v, "item") else v
 
 
-def _trace_line(steps: int, info: dict, state: str) -> str:
+def _shown(info: dict) -> str:
+    """The one number a trace line shows (the first of ``TRACE_INFO`` present), named."""
     key = next((k for k in TRACE_INFO if k in info), None)
-    shown = f"{key} {float(_value(info[key])):.3f}" if key else ""
-    return f"    step {steps:3d} {shown}  {state}"
+    return f"{key} {float(_value(info[key])):.3f}" if key else ""
+
+
+def _trace_line(steps: int, info: dict, state: str) -> str:
+    return f"    step {steps:3d} {_shown(info)}  {state}"
 
 
 def base_shortfall_m(ik_result, q: np.ndarray) -> float | None:
@@ -69,13 +73,11 @@ def base_shortfall_m(ik_result, q: np.ndarray) -> float | None:
 
 def step_line(steps: int, info: dict, q: np.ndarray, q_prev: np.ndarray | None, ik_result, state: str) -> str:
     """One ``--trace-steps`` line (see the module's docstring)."""
-    key = next((k for k in TRACE_INFO if k in info), None)
-    shown = f"{key} {float(_value(info[key])):.3f}" if key else ""
     moved = 0.0 if q_prev is None else float(np.linalg.norm(q[BASE_XY] - q_prev[BASE_XY]))
     x, y, yaw = q[BASE_XY_YAW]
     short = base_shortfall_m(ik_result, q)
     short_txt = "-" if short is None else f"{short * 100:.1f} cm"
-    return (f"    step {steps:3d} {shown}  base ({x:+.3f}, {y:+.3f}, {yaw:+.3f}) moved {moved * 100:.1f} cm  "
+    return (f"    step {steps:3d} {_shown(info)}  base ({x:+.3f}, {y:+.3f}, {yaw:+.3f}) moved {moved * 100:.1f} cm  "
             f"fingers {finger_width(q) * 1000:.1f} mm  base short of IK {short_txt}  {state}")
 
 
