@@ -562,20 +562,14 @@ def test_the_weak_pinch_rule_is_the_default_doors_only():
 def test_a_weak_pinch_is_told_by_the_part_while_the_fingers_still_close():
     """The swing may start with the fingers still closing (17.6 mm on a 10 mm bar): the bar's seen
     extent across the chosen closing line tells the pinch is weak."""
-    cfg = door_cfg()
-    board = FeatureBoard()
-    e = CabinetEpisode(cfg, "door")
-    e.hinge = O.Hinge(-0.25, 0.3, -1.0, 0.55)
+    board, swing = swing_on_board(door_cfg(), 0.0176)
+    e = board.get(EPISODE_KEY)
     e.handle = P.HandleEstimate(np.array([-0.29, -0.2, 0.3]), -0.3, -0.25, 0.010, 0.2, 50, True)
     candidate = P.GraspCandidate(np.array([-0.29, -0.2, 0.3]), np.array([0.0, 1.0, 0.0]),
                                  np.array([1.0, 0.0, 0.0]), 0.0, "bar")
     e.choice = GraspChoice(("bar", 0), np.eye(3), candidate)
-    e.progress = 0.0
-    X = np.eye(4)
-    X[:3, 3] = [-0.29, -0.2, 0.3]
-    board.update(**{EPISODE_KEY: e, Q: np.zeros(13), TCP: X, FINGER_WIDTH: 0.0176, "tcp_speed": 0.0})
-    swing = SwingDoorArc("SwingOpen", board, FakeRobot(), cfg, cfg.door.goal_rad)
-    swing.initialise()
+    assert not swing.arm_only  # the fingers alone (17.6 mm) read as a firm pinch
+    swing.initialise()  # the swing starts again, the bar's extent known
     assert swing.pinched and swing.weak_pinch() and swing.arm_only
     e.handle = P.HandleEstimate(np.array([-0.29, -0.2, 0.3]), -0.3, -0.25, 0.025, 0.2, 50, True)
     assert not swing.weak_pinch()  # a 25 mm grip: a firm pinch
