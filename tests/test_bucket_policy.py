@@ -164,6 +164,42 @@ def test_tracker_on_the_hands_takes_sagging_arms_for_no_slip():
     assert on_hands.drop_m == pytest.approx(0.08)
 
 
+def test_a_slip_needs_the_top_of_the_bucket_down_with_its_rim():
+    """With the rim hidden by the arms, a lifted real bucket's foot ring read as its rim, 34 cm
+    below the hands, while the top of its points stayed where it was: no slip with
+    ``lift.slip_top_m``. A rim and top both down are one; a step with the rim unseen keeps the
+    last estimate's verdict; letting go clears it."""
+    def view(rim, top):
+        return BucketView(True, np.array([0.58, 0.0]), rim, 0.15, 0.17, 0.02, True, rim - 0.02, top_z=top)
+
+    q = np.r_[0.0, 0.0, 0.0, 0.3, np.zeros(18)]
+    t = BucketTracker(0.5, 0.1)
+    t.update(view(0.45, 0.55), q)  # the rim at 0.45, a handle standing 10 cm over it
+    t.hold(q)
+    assert not t.dropped_by(0.06) and not t.dropped_by(0.06, 0.03)
+    t.update(view(0.11, 0.54), q)  # the foot ring, the top 1 cm off
+    assert t.dropped_by(0.06) and not t.dropped_by(0.06, 0.03)
+    t.update(view(0.45, 0.55), q)
+    assert not t.dropped_by(0.06)
+    t.update(view(0.37, 0.50), q)  # the whole bucket going down: rim 8 cm, top 5 cm
+    t.update(BucketView(False), q)
+    assert t.dropped_by(0.06, 0.03) and not t.dropped_by(0.06, 0.06) and not t.dropped_by(0.1, 0.03)
+    t.let_go()
+    assert not t.dropped_by(0.06)
+    d, p = MoveBucketPolicy(ENV, "default").cfg.lift, MoveBucketPolicy(ENV, "paper").cfg.lift
+    assert d.slip_top_m == 0.03 and p.slip_top_m is None  # paper: the rim alone, as before
+
+
+def test_a_bucket_view_s_top_is_a_high_percentile_of_its_points():
+    rng = np.random.default_rng(0)
+    ang = rng.uniform(-np.pi, np.pi, 4000)
+    z = rng.uniform(0.1, 0.45, 4000)
+    wall = np.column_stack([0.58 + 0.16 * np.cos(ang), 0.16 * np.sin(ang), z])
+    stray = np.array([[0.58, 0.0, 0.9]])  # one stray far above does not move the top
+    v = bucket_view(np.vstack([wall, stray]), MoveBucketConfig.load("default").perception)
+    assert v.seen and 0.43 <= v.top_z <= 0.45
+
+
 def test_the_hands_reference_comes_from_the_tcps_and_paper_keeps_the_actuator():
     q = np.r_[-1.1, -0.96, 1.33, 0.5, np.tile(np.r_[[0, 0, 0, -1.5, 0, 3, 0.78], 0.02, 0.02], 2)]
     d, p = MoveBucketPolicy(ENV, "default"), MoveBucketPolicy(ENV, "paper")

@@ -57,7 +57,10 @@ reach:
 lift:
   height_m: 0.2
   reached_m: 0.02
-  slip_m: 0.06
+  slip_m: 0.06                 # the bucket slipped: its rim seen this far below where the hands hold it ...
+  slip_top_m: 0.03             # ... and the top of its points this far down with it: with the rim hidden by the arms,
+                               # a lifted real bucket's foot ring read as its rim (34 cm below), its top seen at most
+                               # 2.2 cm off; a real slip's first estimate over 6 cm had its top 4.8 cm down
 carry:
   speed_m_s: 0.35
   slow_gain_per_s: 1.5

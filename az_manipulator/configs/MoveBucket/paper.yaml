@@ -8,6 +8,8 @@ perception:
   rim_min_sectors: 0           # the seed's rim: the highest slice full enough
 belief:
   held_reference: height_actuator  # the seed's: the rim rises with the body
+lift:
+  slip_top_m: null            # the rim alone tells a slip
 decision:
   hold: grasp_thin_rims       # thin rim -> grasp with both grippers, thick -> hug
 release:

@@ -69,7 +69,8 @@ class BucketMotion(_BucketFacts, JointTargetMotion):
                     and abs(q[HEIGHT] - q_goal[HEIGHT]) <= r.height_m)
 
     def slipped(self) -> str | None:
-        if self.bucket.held and self.bucket.drop_m > self.cfg.lift.slip_m:
+        lift = self.cfg.lift
+        if self.bucket.dropped_by(lift.slip_m, lift.slip_top_m):
             return f"bucket slipped ({self.bucket.drop_m * 100:.0f} cm below the hands)"
         return None
 

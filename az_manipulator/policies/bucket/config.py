@@ -89,7 +89,9 @@ class ReachParams:
 class LiftParams:
     height_m: float  # lift the bucket by this much (its bottom clears the 0.1 m platform)
     reached_m: float  # height actuator within this of its target: lifted
-    slip_m: float  # rim seen this far below where the hands hold it: the bucket slipped
+    slip_m: float  # rim seen this far below where the hands hold it: the bucket slipped ...
+    slip_top_m: float | None  # ... if the top of its points (perception.TOP_PERCENTILE) went this far down
+    # with it (one view can misread the rim; a slipping bucket takes its top along). None: the rim alone
 
 
 @dataclass

@@ -157,6 +157,9 @@ def _top_surface_height(z: np.ndarray, cfg: RimConfig) -> float:
 
 
 # ---------------------------------------------------------------------- one step's view of the bucket
+TOP_PERCENTILE = 98.0  # the bucket's top: this percentile of its points' heights (a few strays above it)
+
+
 @dataclass(frozen=True)
 class BucketView:
     """One step's bucket estimate (world frame, metres)."""
@@ -172,6 +175,7 @@ class BucketView:
     handle_clutter: np.ndarray | None = None  # points per sector
     n_points: int = 0
     upright: bool = False  # the rim is a hollow ring (asked for: rim_min_sectors > 0)
+    top_z: float = float("nan")  # the top of the bucket's points (their TOP_PERCENTILE z): rim or handle
 
 
 def bucket_view(points: np.ndarray, p: BucketPerceptionParams, rim_cfg: RimConfig | None = None) -> BucketView:
@@ -187,7 +191,8 @@ def bucket_view(points: np.ndarray, p: BucketPerceptionParams, rim_cfg: RimConfi
     angles, clutter = _handle_clutter(rel, r, dz, inner, outer, p)
     return BucketView(True, c.copy(), rim.height_m, inner, outer, rim.thickness_m, rim.graspable,
                       _lip_bottom(r, dz, outer, rim.height_m, p), angles, clutter, len(points),
-                      rim.ring and _centre_share(r, dz, rim, rim_cfg) <= p.upright_max_centre_share)
+                      rim.ring and _centre_share(r, dz, rim, rim_cfg) <= p.upright_max_centre_share,
+                      float(np.percentile(points[:, 2], TOP_PERCENTILE)))
 
 
 def _centre_share(r: np.ndarray, dz: np.ndarray, rim: RimEstimate, cfg: RimConfig) -> float:

@@ -25,6 +25,9 @@ class BucketTracker:
         self._rel_xy: np.ndarray | None = None
         self._rel_z = float("nan")
         self.drop_m = 0.0  # held: how far the seen rim is below where the hands hold it
+        self.top_drop_m = float("nan")  # held: how far the seen top is below where it was at the hold
+        self._rel_top = float("nan")
+        self._top_seen = float("nan")  # the last fresh estimate's top
         self.graspable_votes: list[bool] = []
         self.upright_history: list[bool] = []  # per seen estimate: did it stand upright
 
@@ -52,13 +55,24 @@ class BucketTracker:
         """The hands hold the bucket from now on; ``lift_z``: the lift reference's height (default:
         the height actuator)."""
         self.held = True
+        self.drop_m, self.top_drop_m = 0.0, float("nan")
         if self.view is not None:
             self._rel_xy = to_robot(q, self.view.centre_xy)
             self._rel_z = self.view.rim_z - self._lift_z(q, lift_z)
+            self._rel_top = self._top_seen - self._lift_z(q, lift_z)
+
+    def dropped_by(self, rim_m: float, top_m: float | None = None) -> bool:
+        """Held, and the last fresh estimate saw the rim more than ``rim_m`` below where the hands
+        hold it (:attr:`drop_m`); with ``top_m``, the top of the bucket's points more than ``top_m``
+        below where it was at the hold as well (:attr:`top_drop_m`; unknown, it does not count
+        against a slip)."""
+        top = self.top_drop_m
+        return self.held and self.drop_m > rim_m and (top_m is None or not np.isfinite(top) or top > top_m)
 
     def let_go(self) -> None:
         self.held = False
         self._rel_xy, self._rel_z, self.drop_m = None, float("nan"), 0.0
+        self.top_drop_m, self._rel_top = float("nan"), float("nan")
 
     @staticmethod
     def _lift_z(q: np.ndarray, lift_z: float | None) -> float:
@@ -68,10 +82,12 @@ class BucketTracker:
         self.last = view if view.seen else None
         if view.seen:
             self.upright_history.append(view.upright)
+            self._top_seen = view.top_z
         if self.held and self._rel_xy is not None:
             predicted = self._replace(self.view, to_world(q, self._rel_xy), self._rel_z + self._lift_z(q, lift_z))
             if view.seen:
                 self.drop_m = float(predicted.rim_z - view.rim_z)
+                self.top_drop_m = float(self._rel_top + self._lift_z(q, lift_z) - view.top_z)
                 close = np.linalg.norm(view.centre_xy - predicted.centre_xy) < self.gate_m
                 if close and abs(self.drop_m) < self.gate_m:
                     predicted = self._blend(predicted, view)
