@@ -190,6 +190,28 @@ def test_a_slip_needs_the_top_of_the_bucket_down_with_its_rim():
     assert d.slip_top_m == 0.03 and p.slip_top_m is None  # paper: the rim alone, as before
 
 
+def test_upright_needs_the_standing_rim_s_radius():
+    """A real bucket lying on its side passed the ring test, its fitted rim's radius about half the
+    standing one's (0.07 against 0.133 m), and was reported delivered: with ``done.upright_radius_tol``
+    an estimate is upright only with a radius near the first upright one's."""
+    def view(inner, outer, ring=True):
+        return BucketView(True, np.array([0.58, 0.0]), 0.3, inner, outer, outer - inner, True, 0.28, upright=ring)
+
+    q = np.r_[0.0, 0.0, 0.0, 0.3, np.zeros(18)]
+    strict, ring_only = BucketTracker(0.5, 0.1, upright_radius_tol=0.25), BucketTracker(0.5, 0.1)
+    for t in (strict, ring_only):
+        t.update(view(0.05, 0.10, ring=False), q)  # not a ring: sets no standing radius
+        t.update(view(0.128, 0.138), q)
+        t.update(view(0.12, 0.14), q)  # the same rim, seen a little differently
+    assert strict.standing_radius_m == pytest.approx(0.133) and strict.upright_history == [False, True, True]
+    for t in (strict, ring_only):
+        t.update(view(0.045, 0.10), q)  # on its side: a ring to the test, half as wide
+    assert strict.upright_history[-1] is False and ring_only.upright_history[-1] is True
+    assert not strict.upright_seen(1) and strict.upright_seen(2)
+    d, p = MoveBucketConfig.load("default").done, MoveBucketConfig.load("paper").done
+    assert d.upright_radius_tol == 0.25 and p.upright_radius_tol is None
+
+
 def test_a_bucket_view_s_top_is_a_high_percentile_of_its_points():
     rng = np.random.default_rng(0)
     ang = rng.uniform(-np.pi, np.pi, 4000)

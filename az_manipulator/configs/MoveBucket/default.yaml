@@ -84,7 +84,9 @@ release:
 done:
   tolerance_m: 0.2
   on_platform_tol_m: 0.04
-  upright_views: 5            # ... and upright (a hollow ring) in one of the last 5 estimates
+  upright_views: 5            # ... and upright (a hollow ring) in one of the last 5 estimates ...
+  upright_radius_tol: 0.25    # ... its radius within 25 % of the first upright rim's: a real bucket lying on its side
+                              # passed the ring test, its fitted rim's radius 0.07 m (standing: 0.133 m)
   max_attempts: 3
 budgets:
   see_steps: 10

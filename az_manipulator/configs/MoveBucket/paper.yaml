@@ -16,6 +16,7 @@ release:
   hug_retreat: joints         # the seed opens the arms back to where they came from
 done:
   upright_views: 0            # the seed checks height and place only
+  upright_radius_tol: null
   max_attempts: 1             # the paper has no re-grasp branch
 control:
   yaw_kp: null                # the paper's gains (configs/control_default.yaml)

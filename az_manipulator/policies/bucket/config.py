@@ -130,6 +130,8 @@ class DoneParams:
     upright_views: int  # ... and seen upright in one of this many latest estimates (a bucket on its
     # side can show its top at the standing rim's height; 0: not asked, the seed's)
     max_attempts: int
+    upright_radius_tol: float | None = None  # upright also needs the rim's radius within this share of
+    # the first upright rim's (None: the ring test alone)
 
 
 @dataclass

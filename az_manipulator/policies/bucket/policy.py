@@ -42,7 +42,8 @@ class MoveBucketPolicy(DualArmPolicy):
         super().__init__(env_name, self.cfg)
 
     def new_episode(self) -> BucketEpisode:
-        return BucketEpisode(tracker=BucketTracker(self.cfg.belief.smoothing, self.cfg.belief.gate_m))
+        b = self.cfg.belief
+        return BucketEpisode(tracker=BucketTracker(b.smoothing, b.gate_m, self.cfg.done.upright_radius_tol))
 
     def task_tree(self, board):
         return build_tree(board, self, self.cfg)

@@ -17,8 +17,11 @@ from az_manipulator.robot_geometry import HEIGHT
 
 
 class BucketTracker:
-    def __init__(self, smoothing: float, gate_m: float):
-        self.smoothing, self.gate_m = smoothing, gate_m
+    def __init__(self, smoothing: float, gate_m: float, upright_radius_tol: float | None = None):
+        """``upright_radius_tol``: an estimate is upright only with its rim's radius within this share
+        of the first upright one's (the bucket starts standing; None: the ring test alone)."""
+        self.smoothing, self.gate_m, self.upright_radius_tol = smoothing, gate_m, upright_radius_tol
+        self.standing_radius_m: float | None = None  # the rim's radius in the first upright estimate
         self.view: BucketView | None = None  # the belief (a BucketView with smoothed numbers)
         self.last: BucketView | None = None  # this step's raw estimate
         self.held = False
@@ -81,7 +84,7 @@ class BucketTracker:
     def update(self, view: BucketView, q: np.ndarray, lift_z: float | None = None) -> None:
         self.last = view if view.seen else None
         if view.seen:
-            self.upright_history.append(view.upright)
+            self.upright_history.append(self._upright(view))
             self._top_seen = view.top_z
         if self.held and self._rel_xy is not None:
             predicted = self._replace(self.view, to_world(q, self._rel_xy), self._rel_z + self._lift_z(q, lift_z))
@@ -101,6 +104,15 @@ class BucketTracker:
             self.view = view  # first sight, or the bucket is somewhere else now (it fell, it was set down)
         else:
             self.view = self._blend(self.view, view)
+
+    def _upright(self, view: BucketView) -> bool:
+        """The perception's ring test, and (with ``upright_radius_tol``) the rim's radius that of the
+        standing bucket: a bucket on its side can pass the ring test, its fitted rim half as wide."""
+        radius = 0.5 * (view.inner_radius_m + view.outer_radius_m)
+        if view.upright and self.standing_radius_m is None and np.isfinite(radius):
+            self.standing_radius_m = radius
+        tol, r0 = self.upright_radius_tol, self.standing_radius_m
+        return view.upright and (tol is None or r0 is None or abs(radius - r0) <= tol * r0)
 
     def _blend(self, old: BucketView, new: BucketView) -> BucketView:
         a = self.smoothing
