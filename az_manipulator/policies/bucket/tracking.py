@@ -107,7 +107,8 @@ class BucketTracker:
 
     def _upright(self, view: BucketView) -> bool:
         """The perception's ring test, and (with ``upright_radius_tol``) the rim's radius that of the
-        standing bucket: a bucket on its side can pass the ring test, its fitted rim half as wide."""
+        standing bucket: a bucket on its side can pass the ring test, its fitted rim half as wide.
+        The first upright estimate gives the standing radius."""
         radius = 0.5 * (view.inner_radius_m + view.outer_radius_m)
         if view.upright and self.standing_radius_m is None and np.isfinite(radius):
             self.standing_radius_m = radius
