@@ -347,32 +347,3 @@ def test_a_hug_lets_go_with_each_hand_straight_out_from_the_wall(variant):
     p.episode.tracker.view = None  # the bucket not seen: the pre-hug joints, and the feedback says why
     let_go.start()
     assert np.allclose(let_go.goal[BOTH_ARMS], pre_hug) and "bucket not seen" in let_go.note
-
-
-def test_the_carry_speed_ramps_up_from_rest():
-    """``carry.accel_m_s2`` (default 0.5 m/s^2): the carry's speed grows from rest at most that fast
-    (a 19 kg real bucket slid out of the hug as the base set off at once at 0.35 m/s); paper
-    sets off at once."""
-    from az_manipulator.policies.bucket.episode import HoldPlan
-
-    def base_speed_after(variant, steps):
-        p = MoveBucketPolicy(ENV, config=variant)
-        p.reset()
-        carry = next(n for n in p.runner.root.iterate() if n.name == "Carry")
-        q = p.kinematics.model.start_configuration(0.3)
-        q[:2] = [-1.0, 0.0]
-        p.board.update(q=q)
-        ep = p.episode
-        ep.tracker.update(BucketView(True, np.array([-0.4, 0.0]), 0.45, 0.15, 0.17, 0.02, True, 0.43), q)
-        ep.tracker.hold(q)
-        ep.plan = HoldPlan("hug", q.copy(), q.copy())
-        carry.steps = steps
-        target = carry.command().joint_target
-        return float(np.linalg.norm(target[:2] - q[:2])) * p.kp_xy()  # the PID's velocity (m/s)
-
-    d = MoveBucketConfig.load("default").carry
-    assert d.accel_m_s2 == 0.5 and MoveBucketConfig.load("paper").carry.accel_m_s2 is None
-    assert base_speed_after("default", 0) == pytest.approx(0.5 * 0.05)
-    assert base_speed_after("default", 6) == pytest.approx(0.5 * 7 * 0.05)
-    assert base_speed_after("default", 40) == pytest.approx(d.speed_m_s)
-    assert base_speed_after("paper", 0) == pytest.approx(d.speed_m_s)

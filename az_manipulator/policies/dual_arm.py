@@ -62,9 +62,6 @@ class DualArmRobot(Protocol):
 
     def kp_yaw(self) -> float: ...
 
-    @property
-    def dt_s(self) -> float: ...
-
 
 # ---------------------------------------------------------------------- behaviour bases
 class _EpisodeAccess:
@@ -201,11 +198,6 @@ class DualArmPolicy(Policy):
 
     def kp_yaw(self) -> float:
         return float(self.controller.config.pid.base_rotation.kp)
-
-    @property
-    def dt_s(self) -> float:
-        """One policy step (s)."""
-        return float(self.controller.config.dt_s)
 
     # ------------------------------------------------------------------ report
     def report_failure(self) -> str | None:

@@ -63,8 +63,6 @@ lift:
                                # 2.2 cm off; a real slip's first estimate over 6 cm had its top 4.8 cm down
 carry:
   speed_m_s: 0.35
-  accel_m_s2: 0.5              # from rest to 0.35 m/s in 0.7 s: set off at once, a 19 kg real bucket slid out of the
-                               # hug 5-10 steps into the carry (the hands sagging 5 cm); ramped, it stayed
   slow_gain_per_s: 1.5
   min_speed_m_s: 0.02
   stop_m: 0.03

@@ -10,8 +10,6 @@ belief:
   held_reference: height_actuator  # the seed's: the rim rises with the body
 lift:
   slip_top_m: null            # the rim alone tells a slip
-carry:
-  accel_m_s2: null            # sets off at once
 decision:
   hold: grasp_thin_rims       # thin rim -> grasp with both grippers, thick -> hug
 release:

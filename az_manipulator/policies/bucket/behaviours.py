@@ -270,10 +270,7 @@ class Carry(BucketMotion):
         t[HEIGHT] = self.robot.held_target()[HEIGHT]
         to_go = TARGET_XY - self.bucket.centre
         dist = float(np.linalg.norm(to_go))
-        speed = speed_towards(dist, c.speed_m_s, c.slow_gain_per_s, c.min_speed_m_s)
-        if c.accel_m_s2 is not None:  # from rest, the speed ramps up: the hug holds the bucket by friction
-            speed = min(speed, max(c.accel_m_s2 * (self.steps + 1) * self.robot.dt_s, c.min_speed_m_s))
-        v_W = to_go / max(dist, 1e-9) * speed
+        v_W = to_go / max(dist, 1e-9) * speed_towards(dist, c.speed_m_s, c.slow_gain_per_s, c.min_speed_m_s)
         t[BASE_XY] = velocity_target(q, v_W, self.robot.kp_xy())
         t[BASE_YAW] = self.plan.hold[BASE_YAW]
         return self.joint_command(t)

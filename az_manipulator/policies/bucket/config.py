@@ -100,7 +100,6 @@ class CarryParams:
     slow_gain_per_s: float
     min_speed_m_s: float
     stop_m: float  # bucket centre this close to the target: set it down
-    accel_m_s2: float | None = None  # the carry's speed grows at most this fast from rest (None: at once)
 
 
 @dataclass
