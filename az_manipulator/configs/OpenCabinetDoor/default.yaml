@@ -88,6 +88,8 @@ motion:
   settled_speed_m_s: 0.05
   blocked_steps: 3            # a grasp stopped short (a real fridge's palm on its 44 mm grip, 7 mm off the pose,
   blocked_speed_m_s: 0.01     # still 12 steps until the budget): closes after this many still steps
+  pregrasp_stall_steps: 8     # a pre-grasp still 8 steps short of its pose (a base 0.014 rad off its planned yaw, the
+                              # hand 2.3 cm off, still for 50 steps): the arm planned from there; still again, next attempt
   close_steps: 6
   unjam_m: 0.008              # fingertips stuck on the front: back off up to 8 mm, 2 mm a step
   unjam_step_m: 0.002         # (a real drawer's bar 6 mm off its front: the pull then held, 0.2 -> 1.0 open)

@@ -25,6 +25,7 @@ motion:
   unjam_m: 0.0                # the seed closed where it stood
   unjam_dragging: false
   blocked_steps: 0            # ... once its grasp's time was up
+  pregrasp_stall_steps: 0     # ... and its pre-grasp's
   cartesian_speed_m_s: 0.3    # going round the edge as measured before the real doors
   cartesian_turn_rad_s: 1.5
 tree:

@@ -85,6 +85,7 @@ motion:
   settled_speed_m_s: 0.05
   blocked_steps: 0            # (off: the doors' early close of a grasp stopped short, not measured on drawers)
   blocked_speed_m_s: 0.01
+  pregrasp_stall_steps: 0     # (off: the doors' re-plan of a stalled pre-grasp, not measured on drawers)
   close_steps: 6
   unjam_m: 0.008              # fingertips stuck on the front: back off up to 8 mm, 2 mm a step
   unjam_step_m: 0.002         # (a real drawer's bar 6 mm off its front: the pull then held, 0.2 -> 1.0 open)

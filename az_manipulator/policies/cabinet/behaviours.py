@@ -315,28 +315,57 @@ class PreGrasp(CabinetMotion):
         self.pose = None  # this tick's (p_W, R_WG, approach) of the candidate
         self.planned_for: tuple[np.ndarray, np.ndarray] | None = None  # grasp pose the plan was made for
         self.plan: np.ndarray | None = None
+        self.still_steps = 0  # ticks in a row the TCP has been still short of the pre-grasp pose
+        self.rebased = False  # the plan was made again from where the stalled base stands
 
     def start(self) -> None:
         self.planned_for = self.plan = None
+        self.still_steps, self.rebased = 0, False
 
     def observe(self) -> None:
         # The first look at a candidate fixes its wrist roll (episode.choice).
         self.pose = self.episode.choose_grasp(self.grasp_index(), self.X_WG()[:3, :3])
+        still = self.read(TCP_SPEED, np.inf) <= self.cfg.motion.blocked_speed_m_s
+        self.still_steps = self.still_steps + 1 if still and self.pose is not None and not self.at_pose() else 0
+
+    def at_pose(self) -> bool:
+        p_W, R_WG, _ = self.pose
+        return self.reached(p_W - R_WG[:, 2] * self.back_m, R_WG)
+
+    def stalled(self) -> bool:
+        """Still for ``motion.pregrasp_stall_steps`` short of the pose: it will get no closer."""
+        n = self.cfg.motion.pregrasp_stall_steps
+        return 0 < n <= self.still_steps
 
     def done(self) -> bool:
         # Settled too: a base still coasting makes the straight approach wobble.
         if self.pose is None:
             return False
+        return self.at_pose() and self.read(TCP_SPEED) <= self.cfg.motion.settled_speed_m_s
+
+    def failure(self) -> str | None:
+        # Stalled again after the plan was made from where the base stood: the hand is held
+        # off the pose (fingers on a neighbour's handle); the next attempt, not the budget.
+        if not (self.rebased and self.stalled()):
+            return None
         p_W, R_WG, _ = self.pose
-        return (self.reached(p_W - R_WG[:, 2] * self.back_m, R_WG)
-                and self.read(TCP_SPEED) <= self.cfg.motion.settled_speed_m_s)
+        short = float(np.linalg.norm(self.X_WG()[:3, 3] - (p_W - R_WG[:, 2] * self.back_m)))
+        return f"stalled {short * 100:.1f} cm short of the pre-grasp pose"
 
     def command(self) -> MotionCommand | None:
         if self.pose is None:
             return None
         p_W, R_WG, _ = self.pose
         if self.cfg.motion.grasp_arm_only:
-            if self.plan_stale(p_W, R_WG):
+            if self.stalled() and self.plan is not None:
+                # The base stopped short of its plan (its yaw PID creeps the last 0.01 rad, ~1 cm at
+                # the hand): plan the arm from where the base is, which the Grasp then keeps.
+                self.rebased, self.still_steps = True, 0
+                self.plan = self.plan_from_here(p_W, R_WG)
+                self.episode.base_plan = None if self.plan is None else self.plan.copy()
+                if self.plan is None:
+                    return None
+            elif self.plan_stale(p_W, R_WG):
                 self.planned_for, self.plan = (p_W.copy(), R_WG.copy()), self.plan_pregrasp(p_W, R_WG, self.back_m)
                 self.episode.base_plan = None if self.plan is None else self.plan.copy()
             if self.plan is None:
@@ -353,6 +382,17 @@ class PreGrasp(CabinetMotion):
         p0, R0 = self.planned_for
         turn = self.cfg.motion.replan_rot_rad
         return bool(np.linalg.norm(p_W - p0) > self.replan_m or (turn > 0 and rotation_angle(R_WG, R0) > turn))
+
+    def plan_from_here(self, p_W: np.ndarray, R_WG: np.ndarray) -> np.ndarray | None:
+        """Arm-only joint target for the pre-grasp pose with base and height where they are (and
+        the grasp pose reachable from there, as the Grasp's arm-only approach needs)."""
+        kin = self.robot.kinematics
+        for pose in (p_W, p_W - R_WG[:, 2] * self.back_m):
+            result = kin.solve_ik(self.q(), [self.target(pose, R_WG)], movable=self.movable(arm_only=True))
+            if not result.success:
+                self.keys.set(PLAN_FAILURE, f"pre-grasp from where the base stalled: {result.failure}", overwrite=True)
+                return None
+        return result.q
 
     def nominal_seed(self, p_W: np.ndarray) -> np.ndarray:
         """Where the robot would stand, at its current heading and with its start arm pose, to

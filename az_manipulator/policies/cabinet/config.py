@@ -116,6 +116,8 @@ class MotionParams:
     blocked_steps: int  # grasp: a TCP still (under blocked_speed_m_s) this many steps within reached_pos_m of
     # the grasp pose is blocked there (the palm on a deep grip's front): close now, not at the budget (0: off)
     blocked_speed_m_s: float
+    pregrasp_stall_steps: int  # pre-grasp: a TCP still (under blocked_speed_m_s) this many steps short of the pose
+    # has stalled: the arm is planned again from where the base stands; stalled again, the attempt fails (0: off)
     close_steps: int  # steps the fingers get to close
     unjam_m: float  # fingers that have not started closing two steps after the command are stuck
     # on the front (a real front is rarely flat round its handle): the hand backs off along its
