@@ -6,6 +6,7 @@ own frame (the base starts turned by up to +-0.05 pi; the 2021 cabinet code forg
 from __future__ import annotations
 
 import enum
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -26,6 +27,28 @@ class FingerCommand(enum.IntEnum):
         if isinstance(value, str):
             return cls[value.upper()]
         return cls(int(value))
+
+
+@dataclass(frozen=True)
+class FingerOpening:
+    """Fingers held at a gap: ``width_m`` between the pads (both fingers together, 0..0.08 m), a
+    hand pre-shaped to its part so that the open fingers stay off what stands beside it."""
+    width_m: float
+
+    def __post_init__(self):
+        if not np.isfinite(self.width_m) or self.width_m < 0:
+            raise ValueError(f"FingerOpening: width_m must be finite and >= 0, got {self.width_m}")
+
+    def action(self, finger_m: float) -> float:
+        """The finger action for this gap: each finger at width/2 on its 0..finger_m range."""
+        return float(np.clip(2.0 * (self.width_m / 2.0) / finger_m - 1.0, -1.0, 1.0))
+
+
+def finger_action(value, finger_m: float) -> float:
+    """The action of one arm's fingers from a FingerOpening, a FingerCommand, +1 / -1, or "open" / "close"."""
+    if isinstance(value, FingerOpening):
+        return value.action(finger_m)
+    return float(FingerCommand.parse(value))
 
 
 def sides_of(arms: str) -> tuple[str, ...]:
@@ -51,7 +74,7 @@ def velocities_to_action(qdot_world: np.ndarray, base_yaw: float, ranges: Action
                          fingers: dict[str, FingerCommand] | None = None) -> np.ndarray:
     """Normalized, clipped action from desired velocities in action order (base x/y in the world frame).
 
-    ``fingers``: per arm side OPEN or CLOSE (or "open" / "close"); sides left out open (the fingers' entries of
+    ``fingers``: per arm side OPEN or CLOSE (or "open" / "close") or a FingerOpening; sides left out open (the fingers' entries of
     ``qdot_world`` are ignored).
     """
     qdot = np.asarray(qdot_world, float).copy()
@@ -65,5 +88,5 @@ def velocities_to_action(qdot_world: np.ndarray, base_yaw: float, ranges: Action
     action[moving] = qdot[moving] / scale[moving]
     fingers = fingers or {}
     for side, idx in finger_indices(arms).items():
-        action[idx] = float(FingerCommand.parse(fingers.get(side, FingerCommand.OPEN)))
+        action[idx] = finger_action(fingers.get(side, FingerCommand.OPEN), ranges.finger_m)
     return np.clip(action, -1.0, 1.0)

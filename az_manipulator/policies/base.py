@@ -24,7 +24,7 @@ import numpy as np
 from ..behavior.leaves import COMMAND_KEY, MotionCommand
 from ..behavior.blackboard import FeatureBoard
 from ..behavior.runner import TreeRunner
-from ..control.action import FingerCommand, velocities_to_action
+from ..control.action import FingerCommand, FingerOpening, velocities_to_action
 from ..control.joint_controller import JointController
 from ..obs_format import TASK_ARMS, check_agent_observation, check_observation, qpos_from_agent
 from ..planning.ik import RobotKinematics
@@ -80,7 +80,7 @@ class Policy:
         self.step_count = 0
         self.held_steps = 0  # steps held still on a bad frame or command
         self.q_target: np.ndarray | None = None
-        self.fingers: dict[str, FingerCommand] = {}
+        self.fingers: dict[str, FingerCommand | FingerOpening] = {}
         self.failure_reason: str | None = None
         self._reason_before_hold: str | None = None
         self._holding = False
@@ -145,7 +145,7 @@ class Policy:
 
     def _apply_command(self, command: MotionCommand, q: np.ndarray) -> None:
         for side, f in command.fingers.items():
-            self.fingers[side] = f if isinstance(f, FingerCommand) else FingerCommand[str(f).upper()]
+            self.fingers[side] = f if isinstance(f, (FingerCommand, FingerOpening)) else FingerCommand[str(f).upper()]
         if command.joint_target is not None:
             self.q_target = np.asarray(command.joint_target, dtype=np.float64)
         elif command.gripper_targets:

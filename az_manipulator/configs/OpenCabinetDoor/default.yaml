@@ -67,6 +67,8 @@ grasp:
   along_step_m: 0.025
   along_fraction: 0.6
   max_opening_m: 0.07         # Panda opens 0.08; leave room for the estimate's noise
+  preshape_margin_m: null     # fully open: pre-shaped to the part + 15 mm a side (as drawers are) the real doors
+                              # opened 16/24 (21/24): 7263's grasps on its low vertical handle ran out of budget
   slab_m: 0.01
   width_trim_pct: 1.0         # it fits the fingers if its 1st-99th percentile span does (strays)
   cross_penalty_m: 0.15

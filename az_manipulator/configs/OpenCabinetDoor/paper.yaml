@@ -15,6 +15,7 @@ grasp:
     check: false             # the seed never tests whether the hand fits
   width_trim_pct: 0.0         # the full span of the points
   grip_standoff_m: null       # the seed centred its grasps on the whole handle mask
+  preshape_margin_m: null     # the seed reached every grasp with the fingers fully open
   style: pinch                # the seed: an antipodal grasp, pads on the handle's middle
   knob_closing: vertical      # the seed had no preference: the start wrist roll
 motion:

@@ -66,6 +66,8 @@ grasp:
   along_step_m: 0.025
   along_fraction: 0.6
   max_opening_m: 0.07         # Panda opens 0.08; leave room for the estimate's noise
+  preshape_margin_m: 0.015    # reaching the grasp, the fingers open to the part + 15 mm a side (fully open, 80 mm,
+                              # a fingertip struck the frame's rail 5.5 cm above a bar): test 99/100 (98), real 28/28
   slab_m: 0.01
   width_trim_pct: 1.0         # it fits the fingers if its 1st-99th percentile span does (strays)
   cross_penalty_m: 0.15

@@ -13,6 +13,7 @@ grasp:
     check: false             # the seed never tests whether the hand fits
   width_trim_pct: 0.0         # the full span of the points
   grip_standoff_m: null       # the seed centred its grasps on the whole handle mask
+  preshape_margin_m: null     # the seed reached every grasp with the fingers fully open
   style: pinch                # the seed: an antipodal grasp, pads on the handle's middle
 motion:
   grasp_arm_only: false       # the seed: whole-body IK throughout

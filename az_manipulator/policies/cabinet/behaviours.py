@@ -15,6 +15,7 @@ from scipy.spatial.transform import Rotation
 from az_manipulator.behavior.behaviours import BookkeepingBehaviour, ConditionBehaviour, MotionBehaviour
 from az_manipulator.behavior.blackboard import FeatureBoard
 from az_manipulator.behavior.leaves import NEVER, MotionCommand
+from az_manipulator.control.action import FingerOpening
 from az_manipulator.behavior.retry import GRASP_INDEX_KEY
 from az_manipulator.planning.ik import GripperTarget, rotation_angle, vector_angle
 from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
@@ -120,6 +121,20 @@ class CabinetBehaviour:
         axis = np.abs(np.asarray(c.candidate.closing_axis, float))
         return e.handle.extent_y_m if axis[1] >= axis[2] else e.handle.extent_z_m
 
+    def reaching_fingers(self, p_W_grasp: np.ndarray | None = None):
+        """The fingers while reaching the chosen grasp: opened to its part plus a margin a side
+        (:meth:`CabinetEpisode.finger_gap_m`), or fully ("open") without the margin or a choice,
+        and fully while the TCP is within half the pre-grasp distance of ``p_W_grasp`` (leaving a
+        grasp that failed, pre-shaped fingers caught the bar and dragged a drawer 0.36 open)."""
+        e = self.episode
+        c = e.choice
+        if self.cfg.grasp.preshape_margin_m is None or c is None or c.candidate is None:
+            return "open"
+        if p_W_grasp is not None and \
+                np.linalg.norm(self.X_WG()[:3, 3] - p_W_grasp) < self.cfg.grasp.pregrasp_m / 2:
+            return "open"
+        return FingerOpening(e.finger_gap_m(c.candidate.closing_axis))
+
     def fingers_on_something(self) -> bool:
         """The fingers stopped apart: on a part, not shut on nothing."""
         return self.read(FINGER_WIDTH) >= self.cfg.motion.min_hold_width_m
@@ -153,14 +168,14 @@ class CabinetMotion(CabinetBehaviour, MotionBehaviour):
         yaw = self.cfg.motion.yaw_free if yaw is None else yaw
         return self.robot.kinematics.joint_mask(base=not arm_only, yaw=yaw and not arm_only, height=not arm_only)
 
-    def reach_cmd(self, p_W, R_WG, fingers: str = "open", axis_only: bool = False, loose: float = 1.0,
+    def reach_cmd(self, p_W, R_WG, fingers: str | FingerOpening = "open", axis_only: bool = False, loose: float = 1.0,
                   arm_only: bool = False, yaw: bool | None = None,
                   free_about: np.ndarray | None = None, pos_tol: float | None = None) -> MotionCommand:
         options = {"movable": self.movable(arm_only, yaw)}
         return MotionCommand(self.name, (self.target(p_W, R_WG, axis_only, loose, pos_tol, free_about),), None,
                              {SIDE: fingers}, options)
 
-    def hold_cmd(self, q: np.ndarray, fingers: str) -> MotionCommand:
+    def hold_cmd(self, q: np.ndarray, fingers: str | FingerOpening) -> MotionCommand:
         return MotionCommand(self.name, (), np.asarray(q, float), {SIDE: fingers})
 
     def reached(self, p_W, R_WG=None, axis_only: bool = False, scale: float = 1.0,
@@ -370,8 +385,8 @@ class PreGrasp(CabinetMotion):
                 self.episode.base_plan = None if self.plan is None else self.plan.copy()
             if self.plan is None:
                 return None  # no posture reaches this grasp: the attempt fails, the next grasp is tried
-            return self.hold_cmd(self.plan, "open")
-        return self.reach_cmd(p_W - R_WG[:, 2] * self.back_m, R_WG)
+            return self.hold_cmd(self.plan, self.reaching_fingers(p_W))
+        return self.reach_cmd(p_W - R_WG[:, 2] * self.back_m, R_WG, fingers=self.reaching_fingers(p_W))
 
     def plan_stale(self, p_W: np.ndarray, R_WG: np.ndarray) -> bool:
         """No plan yet, or the grasp moved ``replan_m`` or turned ``motion.replan_rot_rad`` since
@@ -521,9 +536,9 @@ class Grasp(CabinetMotion):
                 self.q_arm = q
             elif self.q_arm is None:
                 self.q_arm = self.held_target()
-            return self.hold_cmd(self.q_arm, "open")
+            return self.hold_cmd(self.q_arm, self.reaching_fingers())
         return MotionCommand(self.name, (self.target(waypoint, R_WG, pos_tol=m.grasp_pos_tol_m),), None,
-                             {SIDE: "open"}, {"movable": self.movable()})
+                             {SIDE: self.reaching_fingers()}, {"movable": self.movable()})
 
     def arm_target(self, p_W: np.ndarray, R_WG: np.ndarray, base_q: np.ndarray,
                    pos_tol: float | None = None) -> np.ndarray | None:

@@ -58,15 +58,17 @@ def points_in_hand(points: np.ndarray, position: np.ndarray, R_WG: np.ndarray, o
     return int(inside.sum())
 
 
-def rank_by_clearance(grasps: list, obstacles: np.ndarray, cfg: ClearanceParams, opening_m: float,
+def rank_by_clearance(grasps: list, obstacles: np.ndarray, cfg: ClearanceParams, opening_m,
                       rotation) -> list:
     """``grasps`` with those whose hand would sit in more than ``cfg.max_points`` obstacle points
     penalised by ``cfg.penalty_m`` (ranked after every clear one, kept as a last resort) and
-    labelled ``blocked(n)``; stable otherwise. ``rotation(approach, closing)`` gives a candidate's
-    TCP orientation (the hand's boxes are symmetric under its two rolls)."""
+    labelled ``blocked(n)``; stable otherwise. ``opening_m``: the finger gap, or a function of the
+    candidate giving it (fingers pre-shaped to the part). ``rotation(approach, closing)`` gives a
+    candidate's TCP orientation (the hand's boxes are symmetric under its two rolls)."""
+    gap = opening_m if callable(opening_m) else (lambda g: opening_m)
     out = []
     for g in grasps:
-        n = points_in_hand(obstacles, g.position, rotation(g.approach_axis, g.closing_axis), opening_m, cfg.margin_m)
+        n = points_in_hand(obstacles, g.position, rotation(g.approach_axis, g.closing_axis), gap(g), cfg.margin_m)
         out.append(g if n <= cfg.max_points else replace(g, score=g.score + cfg.penalty_m, label=f"blocked({n}) {g.label}"))
     out.sort(key=lambda g: g.score)
     return out

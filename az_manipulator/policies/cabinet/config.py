@@ -86,6 +86,8 @@ class GraspParams:
     depth_m: float  # pinch: TCP this far behind the middle of the part it closes on
     face_clearance_m: float  # either: the TCP stays this far in front of the door/drawer face
     # (the fingertips reach 9.5 mm past the TCP)
+    preshape_margin_m: float | None  # reaching a grasp, the fingers open to the part's seen width across
+    # their closing line plus this much a side, not fully (None: fully open, the seed's)
     grip_standoff_m: float | None  # handle points this far off the face are the grip; where they are
     # a shorter stretch than the whole handle (a grip on a flush mount plate), grasps lie on them (None: off)
     pregrasp_m: float  # pre-grasp pose: this far back along the approach axis

@@ -209,8 +209,22 @@ class CabinetEpisode:
         if not self._clearance_open():
             return grasps
         self._ranked_with = max(len(self.obstacles), 1)
-        return rank_by_clearance(grasps, self.obstacles.points, self.cfg.grasp.clearance, OPEN_FINGER_WIDTH_M,
+        return rank_by_clearance(grasps, self.obstacles.points, self.cfg.grasp.clearance,
+                                 lambda g: self.finger_gap_m(g.closing_axis),
                                  lambda approach, closing: P.grasp_rotation(approach, closing, None))
+
+    def finger_gap_m(self, closing_axis) -> float:
+        """How far apart the fingers reach a grasp closing along ``closing_axis``: the handle's seen
+        extent across that line plus ``grasp.preshape_margin_m`` a side, never more than fully open
+        (fully open without the margin or a handle). A closing line along neither front axis (a
+        door turned 90 deg about its hinge) takes the wider extent."""
+        margin = self.cfg.grasp.preshape_margin_m
+        if margin is None or self.handle is None:
+            return OPEN_FINGER_WIDTH_M
+        a = np.abs(np.asarray(closing_axis, float))
+        ey, ez = self.handle.extent_y_m, self.handle.extent_z_m
+        part = max(ey, ez) if max(a[1], a[2]) < 0.5 else (ey if a[1] >= a[2] else ez)
+        return float(min(OPEN_FINGER_WIDTH_M, part + 2.0 * margin))
 
     def _rotate_grasp(self, g: P.GraspCandidate, angle: float) -> P.GraspCandidate:
         R = O.hinge_rotation(self.hinge, angle)
