@@ -71,7 +71,7 @@ def velocity_ranges(arms: str, ranges: ActionRanges) -> np.ndarray:
 
 
 def velocities_to_action(qdot_world: np.ndarray, base_yaw: float, ranges: ActionRanges, arms: str,
-                         fingers: dict[str, FingerCommand] | None = None) -> np.ndarray:
+                         fingers: dict[str, FingerCommand | FingerOpening] | None = None) -> np.ndarray:
     """Normalized, clipped action from desired velocities in action order (base x/y in the world frame).
 
     ``fingers``: per arm side OPEN or CLOSE (or "open" / "close") or a FingerOpening; sides left out open (the fingers' entries of

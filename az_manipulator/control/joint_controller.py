@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from az_manipulator.control.action import FingerCommand, finger_indices, sides_of, velocities_to_action, velocity_ranges
+from az_manipulator.control.action import (FingerCommand, FingerOpening, finger_indices, sides_of, velocities_to_action,
+                                           velocity_ranges)
 from az_manipulator.control.filters import LowPassFilter
 from az_manipulator.control.pid import PID
 from az_manipulator.control.settings import ControlConfig, PIDGains
@@ -69,7 +70,7 @@ class JointController:
         return self.filter.step(qdot) if self.filter is not None else qdot
 
     def step(self, q_current: np.ndarray, q_target: np.ndarray,
-             fingers: dict[str, FingerCommand] | None = None) -> np.ndarray:
+             fingers: dict[str, FingerCommand | FingerOpening] | None = None) -> np.ndarray:
         """The normalized action (13 or 22 values in [-1, 1]) for one policy step."""
         qdot = self.velocities(q_current, q_target)
         return velocities_to_action(qdot, float(np.asarray(q_current)[BASE_YAW]), self.config.action_ranges, self.arms,

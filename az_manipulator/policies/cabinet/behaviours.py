@@ -15,8 +15,8 @@ from scipy.spatial.transform import Rotation
 from az_manipulator.behavior.behaviours import BookkeepingBehaviour, ConditionBehaviour, MotionBehaviour
 from az_manipulator.behavior.blackboard import FeatureBoard
 from az_manipulator.behavior.leaves import NEVER, MotionCommand
-from az_manipulator.control.action import FingerOpening
 from az_manipulator.behavior.retry import GRASP_INDEX_KEY
+from az_manipulator.control.action import FingerOpening
 from az_manipulator.planning.ik import GripperTarget, rotation_angle, vector_angle
 from az_manipulator.policies.cabinet.config import CabinetPolicyConfig
 from az_manipulator.policies.cabinet.episode import EPISODE_KEY, CabinetEpisode
