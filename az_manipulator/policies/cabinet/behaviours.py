@@ -118,8 +118,7 @@ class CabinetBehaviour:
         c = e.choice
         if e.handle is None or c is None or c.candidate is None:
             return None
-        axis = np.abs(np.asarray(c.candidate.closing_axis, float))
-        return e.handle.extent_y_m if axis[1] >= axis[2] else e.handle.extent_z_m
+        return e.handle.extent_across(c.candidate.closing_axis)
 
     def reaching_fingers(self, p_W_grasp: np.ndarray | None = None):
         """The fingers while reaching the chosen grasp: opened to its part plus a margin a side

@@ -221,9 +221,9 @@ class CabinetEpisode:
         margin = self.cfg.grasp.preshape_margin_m
         if margin is None or self.handle is None:
             return OPEN_FINGER_WIDTH_M
-        a = np.abs(np.asarray(closing_axis, float))
-        ey, ez = self.handle.extent_y_m, self.handle.extent_z_m
-        part = max(ey, ez) if max(a[1], a[2]) < 0.5 else (ey if a[1] >= a[2] else ez)
+        h = self.handle
+        along_front = np.max(np.abs(np.asarray(closing_axis, float))[1:]) >= 0.5
+        part = h.extent_across(closing_axis) if along_front else max(h.extent_y_m, h.extent_z_m)
         return float(min(OPEN_FINGER_WIDTH_M, part + 2.0 * margin))
 
     def _rotate_grasp(self, g: P.GraspCandidate, angle: float) -> P.GraspCandidate:

@@ -95,6 +95,12 @@ class HandleEstimate:
         ey, ez = self.extent_y_m, self.extent_z_m
         return max(ey, ez) < ratio * max(min(ey, ez), 1e-3)
 
+    def extent_across(self, closing_axis) -> float:
+        """The extent the fingers close across on a line ``closing_axis``: y's for a line nearer y
+        than z, else z's (the front plane's axes)."""
+        a = np.abs(np.asarray(closing_axis, float))
+        return self.extent_y_m if a[1] >= a[2] else self.extent_z_m
+
     def shape(self, round_ratio: float) -> str:
         """"knob", or the long axis of a bar in the front plane: "horizontal" (y) | "vertical" (z),
         as :func:`grasp_candidates` reads it."""
